@@ -1,0 +1,7 @@
+"""``python -m nuslice``."""
+
+import sys
+
+from .cli.main import main
+
+sys.exit(main())

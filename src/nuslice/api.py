@@ -1,0 +1,114 @@
+"""The public functional API: :func:`slice_mesh` and :func:`load_layers`."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Callable
+
+
+from .geometry.mesh import Mesh
+from .io.layers_file import load_layers
+from .io.mesh_io import load_mesh, prepare_mesh
+from .slicing.engine import make_params, slice_prepared
+from .slicing.result import SliceResult
+
+__all__ = ["slice_mesh", "load_layers", "as_mesh"]
+
+
+def as_mesh(mesh_or_path, *, allow_open: bool = False) -> tuple[Mesh, dict]:
+    """Turn a path, a :class:`trimesh.Trimesh` or a :class:`Mesh` into a prepared Mesh and input info."""
+    if isinstance(mesh_or_path, (str, Path)):
+        return load_mesh(mesh_or_path, allow_open=allow_open)
+    if isinstance(mesh_or_path, Mesh):
+        m = mesh_or_path
+        if not m.closed and not allow_open:
+            raise ValueError("the mesh is not closed; pass allow_open=True to slice it as an open surface")
+    else:
+        m = prepare_mesh(mesh_or_path, allow_open=allow_open)
+    h = hashlib.sha256(m.vertices.tobytes() + m.faces.tobytes()).hexdigest()
+    return m, {"file": None, "sha256": h, "faces": m.n_faces}
+
+
+def slice_mesh(
+    mesh_or_path,
+    *,
+    layer_height: float,
+    min_thickness: float,
+    max_thickness: float,
+    base_origin=None,
+    base_normal=(0.0, 0.0, 1.0),
+    sampling_distance: float | None = None,
+    allow_open: bool = False,
+    max_iterations: int = 30,
+    strategy: str = "gauss-fit",
+    progress: Callable[[float, int], None] | None = None,
+) -> SliceResult:
+    """Slice a solid with non-parallel planes whose thickness stays in a window.
+
+    Parameters
+    ----------
+    mesh_or_path : str, Path, trimesh.Trimesh or Mesh
+        The part, in millimetres. It must be closed unless ``allow_open``.
+    layer_height : float
+        Nominal layer height ``hLayer`` (mm): the step along each new direction.
+    min_thickness, max_thickness : float
+        The thinnest and thickest bead the process can deposit, ``hMin`` and
+        ``hMax`` (mm); ``min_thickness <= layer_height <= max_thickness``. Equal
+        values give exact uniform planar slicing.
+    base_origin : (3,) float, optional
+        A point of the base (support) plane; default the part's lowest point along
+        ``base_normal``.
+    base_normal : (3,) float
+        Normal of the base plane, pointing into the part. Default +Z.
+    sampling_distance : float, optional
+        Spacing of the samples along each loop for the direction fit (default
+        ``layer_height``).
+    allow_open : bool
+        Slice a mesh that is not closed; its open contours are kept, marked open.
+    max_iterations : int
+        Most plane corrections per layer before falling back to the previous
+        direction.
+    strategy : str
+        ``"gauss-fit"`` (the paper's method).
+    progress : callable, optional
+        Called as ``progress(fraction, layers)`` after each layer, ``fraction``
+        being the share of the surface area the layers have reached (0 to 1).
+
+    Returns
+    -------
+    SliceResult
+        ``.layers`` (each with plane, loops and local thickness), ``.unreached``
+        (surface regions the stack could not reach), ``.summary``; ``.save(path)``
+        writes the layers file.
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, an unreadable or open mesh, or a base plane off the part.
+
+    Examples
+    --------
+    >>> import nuslice, trimesh
+    >>> box = trimesh.creation.box(extents=(20, 20, 10))
+    >>> r = nuslice.slice_mesh(box, layer_height=2, min_thickness=2, max_thickness=2)
+    >>> len(r.layers), r.unreached
+    (5, ())
+    """
+    from .strategies import get_strategy
+
+    mesh, info = as_mesh(mesh_or_path, allow_open=allow_open)
+    params = make_params(
+        mesh,
+        layer_height=layer_height,
+        min_thickness=min_thickness,
+        max_thickness=max_thickness,
+        base_origin=base_origin,
+        base_normal=base_normal,
+        sampling_distance=sampling_distance,
+        max_iterations=max_iterations,
+    )
+    run = get_strategy(strategy)
+    return run(mesh, params, input_info=info, progress=progress)
+
+

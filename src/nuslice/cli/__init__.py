@@ -1,0 +1,5 @@
+"""The command-line interface (``nuslice``)."""
+
+from .main import main
+
+__all__ = ["main"]

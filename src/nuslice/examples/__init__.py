@@ -1,0 +1,72 @@
+"""Example parts built procedurally in code (no data files, no network).
+
+Available parts
+---------------
+``bent_pipe``
+    Solid pipe swept along a smooth, non-planar centre curve; the triangle
+    count is controlled by ``path_segments`` and ``sides`` (10k .. 4M faces).
+``collector``
+    Solid collector: base flange plate, three inlet pipes merging into one
+    outlet that bends sideways and ends in a round top flange.
+
+All meshes are in millimetres, watertight, outward-wound and rest on the
+plane z = 0.
+
+Examples
+--------
+>>> from nuslice import examples
+>>> mesh = examples.get("bent_pipe")
+>>> mesh.is_watertight
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import trimesh
+
+from ._bent_pipe import BENT_PIPE_LENGTH, bent_pipe, bent_pipe_centreline, bent_pipe_face_count
+from ._collector import collector
+
+__all__ = [
+    "BENT_PIPE_LENGTH",
+    "EXAMPLES",
+    "bent_pipe",
+    "bent_pipe_centreline",
+    "bent_pipe_face_count",
+    "collector",
+    "get",
+]
+
+#: Registry of example builders by name; each is callable without arguments.
+EXAMPLES: dict[str, Callable[[], trimesh.Trimesh]] = {
+    "bent_pipe": bent_pipe,
+    "collector": collector,
+}
+
+
+def get(name: str) -> trimesh.Trimesh:
+    """Build the named example part with its default options.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`EXAMPLES`.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        The freshly built mesh.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is unknown; the message lists the available names.
+    """
+    try:
+        builder = EXAMPLES[name]
+    except (KeyError, TypeError):
+        available = ", ".join(sorted(EXAMPLES))
+        raise ValueError(f"unknown example {name!r}; available: {available}") from None
+    return builder()

@@ -1,0 +1,101 @@
+"""Grouping the loops of a section into regions: an outer loop and its holes.
+
+Orientation convention: seen from the tip of the plane normal, an outer loop runs
+counter-clockwise (positive signed area in the plane's ``(u, v)`` axes) and a hole
+clockwise. Nesting depth decides what a loop is: depth 0 and every even depth is an
+outer loop (an island inside a hole starts a new region), odd depth is a hole,
+belonging to the smallest loop that contains it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .section import Section
+
+__all__ = ["signed_areas", "classify_loops", "orient_regions"]
+
+
+def signed_areas(sec: Section) -> np.ndarray:
+    """(l,) float: signed area of every loop about the plane normal (0 for open chains)."""
+    if sec.n_loops == 0:
+        return np.zeros(0)
+    p2 = sec.plane.to_2d(sec.points)
+    nxt = sec.next_index()
+    ok = nxt >= 0
+    cross = np.zeros(len(p2))
+    cross[ok] = p2[ok, 0] * p2[nxt[ok], 1] - p2[nxt[ok], 0] * p2[ok, 1]
+    area = 0.5 * np.add.reduceat(cross, sec.offsets[:-1]) if len(p2) else np.zeros(sec.n_loops)
+    area[~sec.closed] = 0.0
+    return area
+
+
+def classify_loops(sec: Section) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Find holes and regions.
+
+    Returns
+    -------
+    hole : (l,) bool
+        Whether each loop is a hole (odd nesting depth). Open chains are never holes.
+    region : (l,) int
+        Region id of each loop: the index of its outer loop. Outer loops and open
+        chains are their own region.
+    area : (l,) float
+        Signed area of each loop as walked (before any re-orientation).
+    """
+    import shapely
+
+    n = sec.n_loops
+    area = signed_areas(sec)
+    hole = np.zeros(n, bool)
+    region = np.arange(n)
+    closed = np.flatnonzero(sec.closed)
+    if len(closed) <= 1:
+        return hole, region, area
+    p2 = sec.plane.to_2d(sec.points)
+    polys = []
+    reps = []
+    for i in closed:
+        ring = p2[sec.offsets[i] : sec.offsets[i + 1]]
+        poly = shapely.Polygon(ring)
+        if not poly.is_valid:
+            poly = shapely.make_valid(poly)
+        polys.append(poly)
+        try:
+            rp = poly.representative_point()
+            reps.append((rp.x, rp.y))
+        except Exception:  # pragma: no cover - degenerate ring
+            reps.append(tuple(ring[0]))
+    polys_arr = np.array(polys, dtype=object)
+    shapely.prepare(polys_arr)
+    reps = np.asarray(reps)
+    absa = np.abs(area[closed])
+    m = len(closed)
+    # contains[j, i]: loop j contains loop i
+    contains = np.zeros((m, m), bool)
+    for j in range(m):
+        cand = absa < absa[j]
+        if cand.any():
+            contains[j, cand] = shapely.contains_xy(polys_arr[j], reps[cand, 0], reps[cand, 1])
+    depth = contains.sum(axis=0)
+    hole_c = depth % 2 == 1
+    hole[closed] = hole_c
+    for ii in np.flatnonzero(hole_c):
+        parents = np.flatnonzero(contains[:, ii] & (depth == depth[ii] - 1))
+        if len(parents):
+            region[closed[ii]] = closed[parents[np.argmin(absa[parents])]]
+    return hole, region, area
+
+
+def orient_regions(sec: Section) -> tuple[Section, np.ndarray, np.ndarray]:
+    """Reorient loops to the convention (outer counter-clockwise, holes clockwise).
+
+    Returns the re-oriented section, ``hole`` (l,) bool and ``region`` (l,) int.
+    On a closed, outward-oriented mesh the section already follows the convention
+    and nothing is reversed.
+    """
+    hole, region, area = classify_loops(sec)
+    wrong = sec.closed & (((area < 0) & ~hole) | ((area > 0) & hole))
+    if wrong.any():
+        sec = sec.reversed_loops(wrong)
+    return sec, hole, region

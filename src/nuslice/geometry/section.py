@@ -1,0 +1,349 @@
+"""Plane sections of a triangle mesh, assembled from mesh topology.
+
+Tie rule (half-open)
+--------------------
+A vertex whose signed distance to the plane is ``>= -bias`` counts as *above* the
+plane, any other vertex as *below*. An edge is crossed when its two vertices are on
+different sides; a face is crossed when its vertices are not all on one side, and
+then exactly two of its half-edges are crossed: one going up (below -> above) and one
+going down (above -> below). A vertex exactly on the plane is therefore never a
+special case: it is above, and so is a face lying in the plane (it produces no
+segment). ``bias > 0`` takes the section a hair *below* the plane, so that a face
+lying in the plane is on the side of the material beneath it (the top of a layer);
+``bias < 0`` takes it a hair above (the base of a part standing on the plane).
+
+Loops
+-----
+Every crossed face gives one segment, from the point on its down half-edge to the
+point on its up half-edge. The next segment is the one of the face whose down
+half-edge is this face's up half-edge: loops are walked through shared *edge ids*,
+never by comparing coordinates. The crossing point of an edge is computed from the
+edge itself (its sorted vertex pair), so both faces of the edge agree on it exactly.
+
+On a closed, outward-oriented mesh this orientation puts the material on the left
+of the direction of travel seen from the tip of the plane normal: outer loops run
+counter-clockwise about the normal and holes clockwise. Chains that end on a mesh
+boundary (open meshes only) are returned open.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mesh import Mesh
+from .plane import Plane
+
+__all__ = ["Section", "section", "vertex_distances"]
+
+
+@dataclass(frozen=True, eq=False)
+class Section:
+    """The loops where a plane cuts a mesh, as ragged arrays.
+
+    Attributes
+    ----------
+    plane : Plane
+        The cutting plane.
+    points : (p, 3) float
+        All loop points, loop after loop, in walking order. A closed loop's first
+        point is not repeated at its end.
+    offsets : (l + 1,) int
+        Loop ``i`` is ``points[offsets[i]:offsets[i + 1]]``.
+    faces : (p,) int
+        Mesh face of the segment that starts at each point (for a closed loop the
+        last segment wraps to the first point). ``-1`` for the last point of an open
+        chain.
+    edges : (p,) int
+        Mesh edge each point lies on.
+    closed : (l,) bool
+        Whether each loop is closed.
+
+    Examples
+    --------
+    A plane that misses the mesh gives an empty section:
+
+    >>> import trimesh
+    >>> from nuslice.geometry import Mesh, Plane, section
+    >>> m = Mesh.from_trimesh(trimesh.creation.box())
+    >>> section(m, Plane([0, 0, 5], [0, 0, 1])).n_loops
+    0
+    >>> section(m, Plane([0, 0, 0], [0, 0, 1])).n_loops
+    1
+    """
+
+    plane: Plane
+    points: np.ndarray
+    offsets: np.ndarray
+    faces: np.ndarray
+    edges: np.ndarray
+    closed: np.ndarray
+
+    @property
+    def n_loops(self) -> int:
+        return int(len(self.offsets) - 1)
+
+    def __len__(self) -> int:
+        return self.n_loops
+
+    def loop(self, i: int) -> np.ndarray:
+        """(k, 3) float: the points of loop ``i``."""
+        return self.points[self.offsets[i] : self.offsets[i + 1]]
+
+    def loop_faces(self, i: int) -> np.ndarray:
+        """(k,) int: the face of each segment of loop ``i``."""
+        return self.faces[self.offsets[i] : self.offsets[i + 1]]
+
+    @property
+    def loop_index(self) -> np.ndarray:
+        """(p,) int: the loop each point belongs to."""
+        return np.repeat(np.arange(self.n_loops), np.diff(self.offsets))
+
+    def next_index(self) -> np.ndarray:
+        """(p,) int: index of the following point (wrapping in closed loops, -1 at the end of an open chain)."""
+        nxt = np.arange(1, len(self.points) + 1)
+        ends = self.offsets[1:] - 1
+        nxt[ends] = np.where(self.closed, self.offsets[:-1], -1)
+        return nxt
+
+    def segment_lengths(self) -> np.ndarray:
+        """(p,) float: length of the segment starting at each point (0 at an open end)."""
+        nxt = self.next_index()
+        ok = nxt >= 0
+        out = np.zeros(len(self.points))
+        out[ok] = np.linalg.norm(self.points[nxt[ok]] - self.points[ok], axis=1)
+        return out
+
+    def subset(self, loops) -> "Section":
+        """A new section with only the loops ``loops`` (indices or a boolean mask), in that order."""
+        idx = np.arange(self.n_loops)[np.asarray(loops)] if len(self.offsets) > 1 else np.zeros(0, int)
+        counts = np.diff(self.offsets)[idx]
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        take = np.concatenate([np.arange(self.offsets[i], self.offsets[i + 1]) for i in idx]) if len(idx) else np.zeros(0, np.int64)
+        return Section(self.plane, self.points[take], offsets, self.faces[take], self.edges[take], self.closed[idx])
+
+    def reversed_loops(self, mask) -> "Section":
+        """A new section in which the loops selected by ``mask`` run the other way.
+
+        The face of each segment follows its segment, so the invariant "segment ``j``
+        lies on ``faces[j]``" holds after the reversal.
+        """
+        mask = np.asarray(mask, dtype=bool)
+        pts, fcs, eds = self.points.copy(), self.faces.copy(), self.edges.copy()
+        for i in np.flatnonzero(mask):
+            a, b = self.offsets[i], self.offsets[i + 1]
+            p, f, e = pts[a:b][::-1].copy(), fcs[a:b][::-1].copy(), eds[a:b][::-1].copy()
+            # reversed, segment j runs from p[j] to p[j+1], which was the segment of the old point p[j+1]
+            if self.closed[i]:
+                f = np.roll(f, -1)
+            else:
+                f = np.concatenate([f[1:], [-1]])
+            pts[a:b], fcs[a:b], eds[a:b] = p, f, e
+        return Section(self.plane, pts, self.offsets, fcs, eds, self.closed)
+
+    @classmethod
+    def empty(cls, plane: Plane) -> "Section":
+        return cls(plane, np.zeros((0, 3)), np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool))
+
+    @classmethod
+    def concatenate(cls, plane: Plane, parts: list["Section"]) -> "Section":
+        """Join the loops of several sections of the same plane."""
+        parts = [p for p in parts if p.n_loops]
+        if not parts:
+            return cls.empty(plane)
+        offs = [np.zeros(1, np.int64)]
+        base = 0
+        for p in parts:
+            offs.append(p.offsets[1:] + base)
+            base += len(p.points)
+        return cls(
+            plane,
+            np.concatenate([p.points for p in parts]),
+            np.concatenate(offs),
+            np.concatenate([p.faces for p in parts]),
+            np.concatenate([p.edges for p in parts]),
+            np.concatenate([p.closed for p in parts]),
+        )
+
+
+def vertex_distances(mesh: Mesh, plane: Plane, vertices: np.ndarray | None = None) -> np.ndarray:
+    """Signed distances of mesh vertices (all, or the indices ``vertices``) to ``plane``."""
+    v = mesh.vertices if vertices is None else mesh.vertices[vertices]
+    return (v - plane.origin) @ plane.normal
+
+
+def _list_rank(nxt: np.ndarray) -> np.ndarray:
+    """Distance of every node to the end of its chain, by pointer doubling.
+
+    ``nxt`` (k,) int describes disjoint chains (-1 ends a chain). O(k log k), no
+    Python loop over nodes.
+    """
+    k = len(nxt)
+    rank = (nxt >= 0).astype(np.int64)
+    ptr = nxt.copy()
+    while True:
+        live = ptr >= 0
+        if not live.any():
+            return rank
+        idx = np.flatnonzero(live)
+        rank[idx] += rank[ptr[idx]]
+        ptr[idx] = ptr[ptr[idx]]
+
+
+def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: float = 0.0) -> Section:
+    """Intersect ``mesh`` with ``plane``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The mesh to cut.
+    plane : Plane
+        The cutting plane.
+    faces : (k,) int, optional
+        Only these faces are considered (a culled candidate set: it must contain
+        every face the plane crosses, or the loops come out open). All faces when
+        omitted.
+    bias : float
+        Vertices with signed distance ``>= -bias`` count as above (see the module's
+        tie rule): the section is that of the plane moved by ``-bias`` along its
+        normal, and its points lie on that moved plane, within ``|bias|`` of
+        ``plane``.
+
+    Returns
+    -------
+    Section
+        Closed loops, then open chains (only where the mesh has a boundary). Loops
+        are ordered by their first face index; each starts at its lowest local face.
+        Closed loops with fewer than three distinct points (the plane only touches
+        the mesh) are left out; consecutive repeated points (plane through a
+        vertex) are merged.
+    """
+    cand = np.arange(mesh.n_faces) if faces is None else np.asarray(faces, dtype=np.int64)
+    if len(cand) == 0:
+        return Section.empty(plane)
+    fv = mesh.faces[cand]
+    if faces is None or 3 * len(cand) > len(mesh.vertices):
+        above = ((mesh.vertices @ plane.normal) >= float(plane.origin @ plane.normal) - bias)[fv]
+    else:
+        uv, inv = np.unique(fv.ravel(), return_inverse=True)
+        above = ((mesh.vertices[uv] @ plane.normal) >= float(plane.origin @ plane.normal) - bias)[inv].reshape(-1, 3)
+    n_above = above.sum(axis=1)
+    crossing = (n_above > 0) & (n_above < 3)
+    if not crossing.any():
+        return Section.empty(plane)
+    cf = cand[crossing]
+    sa = above[crossing]
+    sb = np.roll(sa, -1, axis=1)
+    up_k = np.argmax(~sa & sb, axis=1)
+    down_k = np.argmax(sa & ~sb, axis=1)
+    fe = mesh.face_edges[cf]
+    r = np.arange(len(cf))
+    up_e = fe[r, up_k]
+    down_e = fe[r, down_k]
+    k = len(cf)
+
+    # successor: the face whose down edge is my up edge
+    order = np.argsort(down_e, kind="stable")
+    ds = down_e[order]
+    pos = np.searchsorted(ds, up_e)
+    pos_c = np.minimum(pos, k - 1)
+    hit = (pos < k) & (ds[pos_c] == up_e)
+    nxt = np.where(hit, order[pos_c], -1)
+    # keep the successor map injective (non-manifold edges): first claimant wins
+    tgt = nxt[nxt >= 0]
+    if len(tgt) != len(np.unique(tgt)):
+        src = np.flatnonzero(nxt >= 0)
+        _, first = np.unique(nxt[src], return_index=True)
+        keep = np.zeros(len(src), bool)
+        keep[first] = True
+        nxt[src[~keep]] = -1
+
+    # structures (loops and chains) are the weak components of the successor graph
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    src = np.flatnonzero(nxt >= 0)
+    g = coo_matrix((np.ones(len(src)), (src, nxt[src])), shape=(k, k))
+    n_struct, lab = connected_components(g, directed=True, connection="weak")
+    has_pred = np.zeros(k, bool)
+    has_pred[nxt[src]] = True
+    # a structure with a node that has no predecessor is an open chain, headed by it
+    is_chain = np.zeros(n_struct, bool)
+    is_chain[lab[~has_pred]] = True
+    start = np.full(n_struct, k, np.int64)
+    nodes = np.arange(k)
+    np.minimum.at(start, lab[~has_pred], nodes[~has_pred])  # chain heads
+    cyc = ~is_chain[lab]
+    np.minimum.at(start, lab[cyc], nodes[cyc])  # smallest node starts a cycle
+    is_closed_struct = ~is_chain
+    nxt_b = nxt.copy()
+    if is_closed_struct.any():
+        pred = np.full(k, -1)
+        pred[nxt[src]] = src
+        nxt_b[pred[start[is_closed_struct]]] = -1
+    rank = _list_rank(nxt_b)
+    node_order = np.lexsort((-rank, lab))
+    counts = np.bincount(lab, minlength=n_struct)
+
+    # crossing point of each node's down edge (and, for chain tails, the up edge)
+    def edge_points(eids: np.ndarray) -> np.ndarray:
+        ab = mesh.edges[eids]
+        pa, pb = mesh.vertices[ab[:, 0]], mesh.vertices[ab[:, 1]]
+        da = (pa - plane.origin) @ plane.normal + bias
+        db = (pb - plane.origin) @ plane.normal + bias
+        den = da - db
+        t = np.divide(da, den, out=np.zeros_like(da), where=den != 0)
+        t = np.clip(t, 0.0, 1.0)
+        return pa + t[:, None] * (pb - pa)
+
+    pts_all = edge_points(down_e)
+    # structures in order of their smallest face id for determinism; closed first
+    struct_key = np.full(n_struct, np.iinfo(np.int64).max)
+    np.minimum.at(struct_key, lab, cf)
+    struct_order = np.lexsort((struct_key, ~is_closed_struct))
+    # group node_order by structure
+    st_off = np.concatenate([[0], np.cumsum(counts)])
+    # vectorised gather per structure order
+    by_struct = [node_order[st_off[s] : st_off[s + 1]] for s in struct_order]
+    out_pts, out_f, out_e, out_off, out_closed = [], [], [], [0], []
+    for s, nodes in zip(struct_order, by_struct):
+        closed = bool(is_closed_struct[s])
+        p = pts_all[nodes]
+        f = cf[nodes]
+        e = down_e[nodes]
+        if not closed:
+            tail = nodes[-1]
+            p = np.vstack([p, edge_points(up_e[tail : tail + 1])])
+            f = np.concatenate([f, [-1]])
+            e = np.concatenate([e, [up_e[tail]]])
+        # merge consecutive repeated points: drop a point equal to its successor
+        if closed:
+            same = np.all(p == np.roll(p, -1, axis=0), axis=1)
+        else:
+            same = np.zeros(len(p), bool)
+            same[:-1] = np.all(p[:-1] == p[1:], axis=1)
+        if same.any():
+            keep = ~same
+            if not closed:
+                keep[-1] = True
+            p, f, e = p[keep], f[keep], e[keep]
+        if closed and len(p) < 3:
+            continue
+        if not closed and len(p) < 2:
+            continue
+        out_pts.append(p)
+        out_f.append(f)
+        out_e.append(e)
+        out_off.append(out_off[-1] + len(p))
+        out_closed.append(closed)
+    if not out_pts:
+        return Section.empty(plane)
+    return Section(
+        plane,
+        np.concatenate(out_pts),
+        np.asarray(out_off, np.int64),
+        np.concatenate(out_f).astype(np.int64),
+        np.concatenate(out_e).astype(np.int64),
+        np.asarray(out_closed, bool),
+    )

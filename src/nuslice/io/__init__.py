@@ -1,0 +1,16 @@
+"""Input and output at the edges: meshes in, layers files out (atomic writes)."""
+
+from .atomic import atomic_write_bytes, atomic_write_text
+from .layers_file import load_layers, save_layers
+from .mesh_io import SUPPORTED, MeshError, load_mesh, prepare_mesh
+
+__all__ = [
+    "SUPPORTED",
+    "MeshError",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "load_layers",
+    "load_mesh",
+    "prepare_mesh",
+    "save_layers",
+]

@@ -1,0 +1,142 @@
+"""Reading meshes: STL, OBJ, PLY, 3MF, GLB/GLTF and OFF through trimesh.
+
+The loader merges duplicate vertices, drops degenerate and duplicate faces, checks
+for NaNs and absurd sizes, and makes a closed mesh's winding consistent and
+outward. An open mesh is refused unless ``allow_open`` is set.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from ..geometry.mesh import Mesh
+
+__all__ = ["MeshError", "load_mesh", "prepare_mesh", "SUPPORTED"]
+
+log = logging.getLogger(__name__)
+
+SUPPORTED = (".stl", ".obj", ".ply", ".3mf", ".glb", ".gltf", ".off")
+MAX_EXTENT_MM = 1e5  # 100 m
+MIN_EXTENT_MM = 1e-3
+
+
+class MeshError(ValueError):
+    """The input mesh cannot be sliced (unreadable, empty, broken or open)."""
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def prepare_mesh(tm, *, allow_open: bool = False, name: str = "mesh") -> Mesh:
+    """Clean a :class:`trimesh.Trimesh` and freeze it into a :class:`Mesh`.
+
+    Raises
+    ------
+    MeshError
+        Empty mesh, non-finite coordinates, absurd size, or an open mesh without
+        ``allow_open``.
+    """
+    import trimesh
+
+    if not isinstance(tm, trimesh.Trimesh):
+        raise MeshError(f"{name}: expected a triangle mesh, got {type(tm).__name__}")
+    if len(tm.faces) == 0 or len(tm.vertices) == 0:
+        raise MeshError(f"{name}: the mesh has no triangles")
+    if not np.all(np.isfinite(tm.vertices)):
+        raise MeshError(f"{name}: the mesh has vertices with NaN or infinite coordinates")
+    tm = tm.copy()
+    tm.merge_vertices()
+    tm.update_faces(tm.nondegenerate_faces())
+    tm.update_faces(tm.unique_faces())
+    tm.remove_unreferenced_vertices()
+    if len(tm.faces) == 0:
+        raise MeshError(f"{name}: every triangle is degenerate (zero area)")
+    ext = float(np.max(tm.extents))
+    if ext > MAX_EXTENT_MM:
+        raise MeshError(f"{name}: the part is {ext:.3g} mm across, more than 100 m; check the units (nuslice works in mm)")
+    if ext < MIN_EXTENT_MM:
+        raise MeshError(f"{name}: the part is {ext:.3g} mm across; check the units (nuslice works in mm)")
+    closed = bool(tm.is_watertight)
+    if closed:
+        trimesh.repair.fix_normals(tm)
+        if tm.volume < 0:
+            tm.invert()
+        closed = bool(tm.is_winding_consistent)
+    if not closed:
+        edges = tm.edges_sorted
+        _, counts = np.unique(edges, axis=0, return_counts=True)
+        boundary = int(np.count_nonzero(counts == 1))
+        nonman = int(np.count_nonzero(counts > 2))
+        what = []
+        if boundary:
+            what.append(f"{boundary} boundary edges (holes in the surface)")
+        if nonman:
+            what.append(f"{nonman} non-manifold edges")
+        if not what:
+            what.append("inconsistent face winding")
+        if not allow_open:
+            raise MeshError(
+                f"{name}: the mesh is not closed ({', '.join(what)}); repair it, "
+                "or pass --allow-open (allow_open=True) to slice it as an open surface"
+            )
+        log.warning("%s: slicing an open mesh (%s); open contours are kept and marked open", name, ", ".join(what))
+        trimesh.repair.fix_winding(tm)
+    return Mesh(np.asarray(tm.vertices, dtype=np.float64), np.asarray(tm.faces, dtype=np.int64), closed=closed)
+
+
+def load_mesh(path, *, allow_open: bool = False) -> tuple[Mesh, dict]:
+    """Read and prepare a mesh file.
+
+    Parameters
+    ----------
+    path : str or Path
+        An STL, OBJ, PLY, 3MF, GLB/GLTF or OFF file, in millimetres.
+    allow_open : bool
+        Accept a mesh that is not closed.
+
+    Returns
+    -------
+    mesh : Mesh
+    info : dict
+        ``{"file", "sha256", "faces"}`` for the layers file.
+
+    Raises
+    ------
+    MeshError
+        Missing, empty, unreadable or unsupported file; or see :func:`prepare_mesh`.
+    """
+    import trimesh
+
+    p = Path(path)
+    if not p.exists():
+        raise MeshError(f"input file not found: {p}")
+    if not p.is_file():
+        raise MeshError(f"input is not a file: {p}")
+    if p.stat().st_size == 0:
+        raise MeshError(f"input file is empty: {p}")
+    ext = p.suffix.lower()
+    if ext not in SUPPORTED:
+        raise MeshError(f"{p.name}: unsupported file type {ext or '(none)'}; use one of {', '.join(SUPPORTED)}")
+    try:
+        loaded = trimesh.load(str(p), force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many kinds on corrupt input
+        raise MeshError(f"{p.name}: could not read the mesh ({type(exc).__name__}: {exc})") from None
+    if isinstance(loaded, trimesh.Scene):
+        geoms = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
+        if not geoms:
+            raise MeshError(f"{p.name}: the file holds no triangle mesh")
+        loaded = trimesh.util.concatenate(geoms)
+    if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", [])) == 0:
+        raise MeshError(f"{p.name}: the file holds no triangles (corrupt or not a mesh)")
+    mesh = prepare_mesh(loaded, allow_open=allow_open, name=p.name)
+    info = {"file": str(p), "sha256": _sha256(p), "faces": mesh.n_faces}
+    return mesh, info

@@ -1,0 +1,105 @@
+"""The thickness window ``[min_thickness, max_thickness]`` and the paper's correction step.
+
+The local thickness of a point of a new layer's loops is its distance to the
+previous plane along the previous normal. When the new loops leave the window, the
+paper moves the trial plane: a translation along the previous normal if the spread
+of thicknesses fits the window, otherwise a rotation of the direction back towards
+the previous normal about the rotation axis ``d x n``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.plane import Plane, rotate
+from ..tolerances import AXIS_EPS
+
+__all__ = ["Window", "local_thickness", "correct"]
+
+
+@dataclass(frozen=True)
+class Window:
+    """The thickness limits of the process.
+
+    Attributes
+    ----------
+    low, high : float
+        ``min_thickness`` and ``max_thickness``.
+    tol : float
+        Absolute tolerance of the acceptance test.
+    """
+
+    low: float
+    high: float
+    tol: float
+
+    @property
+    def width(self) -> float:
+        return self.high - self.low
+
+    def holds(self, zmin: float, zmax: float) -> bool:
+        """Whether thicknesses in ``[zmin, zmax]`` are acceptable."""
+        return zmin >= self.low - self.tol and zmax <= self.high + self.tol
+
+
+def local_thickness(points: np.ndarray, previous: Plane) -> np.ndarray:
+    """(k,) float: distance of ``points`` (k, 3) to ``previous`` along its normal."""
+    return previous.signed_distance(points)
+
+
+def correct(trial: Plane, points: np.ndarray, previous: Plane, window: Window) -> tuple[Plane, str]:
+    """One correction of the trial plane (algorithm.md section 3, the inner loop).
+
+    Parameters
+    ----------
+    trial : Plane
+        The current trial plane (origin ``O_{i+1}``, normal ``d_i``).
+    points : (k, 3) float
+        Points of the trial plane's kept loops.
+    previous : Plane
+        Plane ``i`` (origin ``O_i``, normal ``n_i``).
+    window : Window
+        The thickness limits.
+
+    Returns
+    -------
+    plane : Plane
+        The corrected trial plane.
+    action : str
+        ``"translate"`` or ``"rotate"``.
+
+    Notes
+    -----
+    Translation moves the plane along ``n_i`` by the shortfall (``hMax - zMax`` or
+    ``hMin - zMin``), which shifts every thickness by that amount where the wall is
+    parallel to ``n_i``. Rotation turns ``d_i`` towards ``n_i`` by
+    ``arctan(((zMax - hMax) - (zMin - hMin)) / (yMax - yMin))`` about
+    ``x = d_i x n_i``; it never turns past ``n_i``. When the axis vanishes
+    (``d_i`` parallel to ``n_i``, pitfall 7) the thickness is uniform over the
+    loops, so a translation always suffices.
+    """
+    n = previous.normal
+    z = local_thickness(points, previous)
+    zmin, zmax = float(z.min()), float(z.max())
+    axis = np.cross(trial.normal, n)
+    s = float(np.linalg.norm(axis))
+    if zmax - zmin <= window.width or s < AXIS_EPS:
+        shift = window.high - zmax if zmax > window.high else window.low - zmin
+        if zmax > window.high and zmin + shift < window.low:
+            # the spread is a hair wider than the window (rounding): centre it
+            shift = 0.5 * (window.high + window.low) - 0.5 * (zmax + zmin)
+        return Plane(trial.origin + shift * n, trial.normal), "translate"
+    xa = axis / s
+    ya = np.cross(xa, n)
+    y = (points - previous.origin) @ ya
+    span = float(y.max() - y.min())
+    excess = (zmax - window.high) - (zmin - window.low)
+    angle = float(np.arctan2(excess, max(span, 1e-12)))
+    tilt = float(np.arctan2(s, trial.normal @ n))
+    if angle >= tilt:
+        d = n.copy()
+    else:
+        d = rotate(trial.normal, xa, angle)
+    return Plane(trial.origin, d), "rotate"

@@ -1,0 +1,104 @@
+"""What the layer stack did not reach (algorithm.md, pitfall 5).
+
+Every face that some layer's wedge reached is *covered*. The uncovered faces are
+grouped into connected surface regions (face adjacency) and each is reported with
+its area, centroid, bounds and the likely reason.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ..geometry.mesh import Mesh
+from ..geometry.plane import Plane
+
+__all__ = ["unreached_regions", "face_components"]
+
+
+def face_components(mesh: Mesh, faces: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the faces ``faces`` (sorted unique ids) by shared edges.
+
+    Returns the number of components and a label (k,) per face.
+    """
+    k = len(faces)
+    if k == 0:
+        return 0, np.zeros(0, np.int64)
+    nb = mesh.face_neighbors[faces]
+    pos = np.minimum(np.searchsorted(faces, nb), k - 1)
+    inside = (nb >= 0) & (faces[pos] == nb)
+    rows = np.repeat(np.arange(k), 3)[inside.ravel()]
+    cols = pos.ravel()[inside.ravel()]
+    g = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(k, k))
+    return connected_components(g, directed=False)
+
+
+def unreached_regions(mesh: Mesh, covered: np.ndarray, *, base: Plane, layers) -> list[dict]:
+    """Report the connected regions of faces not in ``covered``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    covered : (m,) bool
+        Faces some layer reached.
+    base : Plane
+        The base plane (regions wholly below it are "below the base plane").
+    layers : sequence of Layer
+        The stack (to tell a region the stack passed from one beyond its end).
+
+    Returns
+    -------
+    list of dict
+        ``{"area_mm2", "centroid", "bounds", "faces", "reason"}`` per region, the
+        largest first. ``faces`` is the number of mesh faces in the region.
+    """
+    faces = np.flatnonzero(~covered)
+    if len(faces) == 0:
+        return []
+    n, lab = face_components(mesh, faces)
+    areas = np.bincount(lab, weights=mesh.face_areas[faces], minlength=n)
+    cen = np.stack(
+        [np.bincount(lab, weights=mesh.face_areas[faces] * mesh.face_centroids[faces, j], minlength=n) for j in range(3)],
+        axis=1,
+    )
+    safe = np.where(areas > 0, areas, 1.0)
+    cen = cen / safe[:, None]
+    # fall back to a plain mean for zero-area regions
+    cnt = np.bincount(lab, minlength=n)
+    plain = np.stack([np.bincount(lab, weights=mesh.face_centroids[faces, j], minlength=n) for j in range(3)], axis=1) / cnt[:, None]
+    cen[areas <= 0] = plain[areas <= 0]
+    tri = mesh.triangles[faces]
+    lo = np.full((n, 3), np.inf)
+    hi = np.full((n, 3), -np.inf)
+    np.minimum.at(lo, lab, tri.min(axis=1))
+    np.maximum.at(hi, lab, tri.max(axis=1))
+    below = np.full(n, True)
+    dmax = mesh.vertices[mesh.faces[faces]] @ base.normal - float(base.origin @ base.normal)
+    np.logical_and.at(below, lab, dmax.max(axis=1) <= 0)
+    last = layers[-1].plane if layers else base
+    beyond = last.signed_distance(cen) > 0
+    out = []
+    for c in np.argsort(-areas):
+        if below[c]:
+            reason = "below the base plane: the part extends under the support plane"
+        elif beyond[c]:
+            reason = (
+                "beyond the last layer: the stack ended before reaching it (a branch that split off "
+                "or material thicker than max_thickness above the last plane)"
+            )
+        else:
+            reason = (
+                "not reached by the layer stack: it starts above a layer plane, hangs below one, "
+                "or splits off from the region being sliced"
+            )
+        out.append(
+            {
+                "area_mm2": round(float(areas[c]), 6),
+                "centroid": [round(float(x), 6) for x in cen[c]],
+                "bounds": [[round(float(x), 6) for x in lo[c]], [round(float(x), 6) for x in hi[c]]],
+                "faces": int(cnt[c]),
+                "reason": reason,
+            }
+        )
+    return out

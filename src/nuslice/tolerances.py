@@ -1,0 +1,36 @@
+"""The one place for nuslice's numerical tolerances.
+
+All tolerances that compare lengths are *relative to the part's size* (the diagonal
+of its bounding box, ``scale``) or to the nominal layer height, so that a part in
+millimetres and the same part in metres behave alike.
+
+Attributes
+----------
+SECTION_EPS : float
+    Relative offset (times ``scale``) by which a layer plane is moved towards the
+    material before sectioning, so that a face lying exactly on the plane (a flat
+    top, a flange face) belongs to the layer below it. 1e-9 keeps every point within
+    far less than the 1e-6 * scale "on the plane" bound.
+THICKNESS_RTOL : float
+    A layer is accepted when its local thickness lies in
+    ``[min_thickness - THICKNESS_RTOL * layer_height, max_thickness + THICKNESS_RTOL * layer_height]``.
+WINDOW_RTOL : float
+    A thickness window narrower than ``WINDOW_RTOL * layer_height`` is treated as
+    zero width: slicing is then exactly uniform (no fit, no iteration).
+FIT_RCOND : float
+    A singular value of the Gauss-map fit smaller than ``FIT_RCOND`` times the largest
+    is treated as zero (the fit is ill-conditioned in that direction).
+AXIS_EPS : float
+    A rotation axis ``|d x n|`` shorter than this (a sine, so radians) is treated as
+    vanishing: the planes are parallel and only a translation is applied.
+CAP_RTOL : float
+    Material thinner than ``CAP_RTOL * layer_height`` above the last layer is
+    considered already covered (no cap layer is added for it).
+"""
+
+SECTION_EPS: float = 1e-9
+THICKNESS_RTOL: float = 1e-3
+WINDOW_RTOL: float = 1e-9
+FIT_RCOND: float = 1e-3
+AXIS_EPS: float = 1e-9
+CAP_RTOL: float = 1e-3

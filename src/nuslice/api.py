@@ -43,6 +43,7 @@ def slice_mesh(
     max_iterations: int = 30,
     strategy: str = "gauss-fit",
     progress: Callable[[float, int], None] | None = None,
+    input_info: dict | None = None,
 ) -> SliceResult:
     """Slice a solid with non-parallel planes whose thickness stays in a window.
 
@@ -74,6 +75,8 @@ def slice_mesh(
     progress : callable, optional
         Called as ``progress(fraction, layers)`` after each layer, ``fraction``
         being the share of the surface area the layers have reached (0 to 1).
+    input_info : dict, optional
+        Overrides the ``input`` record of the layers file (``file``, ``sha256``).
 
     Returns
     -------
@@ -97,6 +100,7 @@ def slice_mesh(
     """
     from .strategies import get_strategy
 
+    run = get_strategy(strategy)
     mesh, info = as_mesh(mesh_or_path, allow_open=allow_open)
     params = make_params(
         mesh,
@@ -108,7 +112,6 @@ def slice_mesh(
         sampling_distance=sampling_distance,
         max_iterations=max_iterations,
     )
-    run = get_strategy(strategy)
+    if input_info is not None:
+        info = {**info, **input_info}
     return run(mesh, params, input_info=info, progress=progress)
-
-

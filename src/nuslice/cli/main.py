@@ -7,6 +7,7 @@ stderr and exit status 2, never a traceback and never a partial output file.
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import sys
 from pathlib import Path
@@ -16,6 +17,11 @@ import numpy as np
 __all__ = ["main", "build_parser"]
 
 EXIT_USAGE = 2
+
+# further sub-commands: each module has ``register(subparsers)``, adding its parsers
+# with ``set_defaults(func=...)``; a command function takes the parsed args and
+# returns the exit status
+COMMAND_MODULES: tuple[str, ...] = ()
 
 
 class CliError(Exception):
@@ -84,6 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output-dir", default="nuslice-demo", help="folder for the results (default ./nuslice-demo)")
     p.add_argument("--part", default="bent_pipe", help="example part: bent_pipe or collector")
     p.set_defaults(func=cmd_demo)
+    for mod in COMMAND_MODULES:
+        importlib.import_module(f"{__package__}.{mod}").register(sub)
     return parser
 
 
@@ -140,11 +148,17 @@ def print_summary(result, *, title: str = "nuslice") -> None:
         Console(stderr=True).print(f"[yellow]warning:[/] {w}")
 
 
-def _slice_to_file(source, out: Path, args, *, quiet: bool, label: str, **kw):
-    from ..api import slice_mesh
+def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bool = False, strategy: str = "gauss-fit", **kw):
+    """Load and check everything first, then slice with a progress bar, then write atomically."""
+    from ..api import as_mesh, slice_mesh
+    from ..slicing.engine import make_params
+    from ..strategies import get_strategy
 
+    get_strategy(strategy)
+    mesh, info = as_mesh(source, allow_open=allow_open)
+    make_params(mesh, **{k: v for k, v in kw.items() if k != "input_info"})
     with _progress_bar(quiet)(label) as cb:
-        result = slice_mesh(source, progress=cb, **kw)
+        result = slice_mesh(mesh, progress=cb, allow_open=allow_open, strategy=strategy, input_info=info, **kw)
     result.save(out)
     return result
 
@@ -157,7 +171,6 @@ def cmd_slice(args) -> int:
     result = _slice_to_file(
         args.input,
         out,
-        args,
         quiet=args.quiet,
         label=Path(args.input).name,
         layer_height=args.layer_height,
@@ -182,7 +195,7 @@ def cmd_demo(args) -> int:
     part = examples.get(args.part)
     out = folder / f"{args.part}.layers.json"
     result = _slice_to_file(
-        part, out, args, quiet=args.quiet, label=args.part, layer_height=2.0, min_thickness=1.0, max_thickness=3.0
+        part, out, quiet=args.quiet, label=args.part, layer_height=2.0, min_thickness=1.0, max_thickness=3.0
     )
     if not args.quiet:
         print_summary(result, title=f"demo: {args.part}, H=2 mm, [1, 3] mm")

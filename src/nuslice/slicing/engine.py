@@ -42,7 +42,7 @@ from .connectivity import flood, reachable_faces
 from .coverage import unreached_regions
 from .result import Layer, SliceResult
 
-__all__ = ["SliceParams", "slice_prepared"]
+__all__ = ["Candidate", "GaussFitStepper", "SliceParams", "StepContext", "Stepper", "make_params", "slice_prepared"]
 
 log = logging.getLogger(__name__)
 
@@ -183,13 +183,16 @@ def slice_prepared(
     *,
     input_info: dict,
     progress: Progress | None = None,
-    direction: Callable | None = None,
+    stepper: "Stepper | None" = None,
     strategy: str = "gauss-fit",
 ) -> SliceResult:
     """Slice ``mesh`` with validated ``params`` (the engine behind :func:`nuslice.slice_mesh`).
 
-    ``direction(normals, previous) -> (direction, step_name)`` chooses the next
-    build direction from the sampled normals; the default is the Gauss-map fit.
+    ``stepper`` proposes each next plane and corrects it (see :class:`Stepper`);
+    the default is the paper's Gauss-map fit with translate/rotate corrections.
+    Whatever the stepper proposes, the engine keeps only connected loops, accepts
+    a plane only when its thickness is within the window, falls back to the
+    previous direction, closes the stack and reports what was not reached.
     """
     t0 = time.perf_counter()
     eps = SECTION_EPS * mesh.scale
@@ -245,7 +248,7 @@ def slice_prepared(
         front_sec, front_plane, parent = cut.sec, top, layer.index
         report()
 
-    choose = direction or _gauss_direction
+    stepper = stepper or GaussFitStepper()
     while True:
         if len(layers) >= params.max_layers:
             warnings.append(f"stopped after {params.max_layers} layers (the limit for this part)")
@@ -255,17 +258,16 @@ def slice_prepared(
         prev = _centroid_on(front_plane, samples if len(samples) else front_sec.points)
         n_i = prev.normal
         seeds = np.unique(front_sec.faces[front_sec.faces >= 0])
-        candidates: list[tuple[str, np.ndarray]] = []
+        ctx = StepContext(mesh, params, prev, front_sec, samples, mesh.face_normals[sfaces], seeds)
         if params.uniform:
-            candidates.append(("uniform", n_i))
+            candidates = [Candidate("uniform", n_i, H, correctable=False)]
         else:
-            d, name = choose(mesh.face_normals[sfaces], n_i)
-            candidates.append((name, d))
-            candidates.append(("parallel", n_i))
+            candidates = list(stepper.propose(ctx))
+            candidates.append(Candidate("parallel", n_i, H, correctable=False))
         done = False
         spent = 0
-        for name, d in candidates:
-            trial = Plane(prev.origin + H * d, d)
+        for cand in candidates:
+            trial = Plane(prev.origin + cand.height * cand.direction, cand.direction)
             it = 0
             while True:
                 cut = _cut(mesh, trial, prev, seeds, eps)
@@ -273,12 +275,12 @@ def slice_prepared(
                     break
                 z = prev.signed_distance(cut.sec.points)
                 if win.holds(float(z.min()), float(z.max())):
-                    accept(cut, trial, prev, spent + it, "layer", name)
+                    accept(cut, trial, prev, spent + it, "layer", cand.name)
                     done = True
                     break
-                if it >= params.max_iterations or name in ("uniform", "parallel"):
+                if it >= params.max_iterations or not cand.correctable:
                     break
-                trial, _ = correct(trial, cut.sec.points, prev, win)
+                trial = stepper.correct(trial, cut.sec.points, ctx)
                 it += 1
             spent += it
             if done:
@@ -348,9 +350,72 @@ def slice_prepared(
     )
 
 
-def _gauss_direction(normals: np.ndarray, previous: np.ndarray) -> tuple[np.ndarray, str]:
-    fit = fit_direction(normals, previous)
-    return fit.direction, "fit" if fit.condition == "ok" else f"fit-{fit.condition}"
+@dataclass(frozen=True)
+class StepContext:
+    """What a stepper may look at to propose the next plane.
+
+    Attributes
+    ----------
+    mesh : Mesh
+    params : SliceParams
+    previous : Plane
+        The current layer's plane, its origin at the loops' centroid.
+    section : Section
+        The current layer's loops.
+    samples : (k, 3) float
+        Points sampled along the loops every ``params.sampling_distance``.
+    normals : (k, 3) float
+        Unit surface normals at the samples (of the faces they lie on).
+    seeds : (s,) int
+        Faces the current loops lie on.
+    """
+
+    mesh: Mesh
+    params: SliceParams
+    previous: Plane
+    section: Section
+    samples: np.ndarray
+    normals: np.ndarray
+    seeds: np.ndarray
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A proposed next plane: ``previous.origin + height * direction``, normal ``direction``.
+
+    ``correctable`` candidates are corrected by the stepper until the window holds
+    (at most ``max_iterations`` times); others are taken or left as they are.
+    """
+
+    name: str
+    direction: np.ndarray
+    height: float
+    correctable: bool = True
+
+
+class Stepper:
+    """How a strategy chooses the next plane. Subclass and override both methods.
+
+    ``propose(ctx)`` returns candidates, tried in order; the engine then tries the
+    previous direction at ``layer_height`` and shorter parallel steps on its own.
+    ``correct(trial, points, ctx)`` returns a corrected trial plane given the points
+    of its kept loops.
+    """
+
+    def propose(self, ctx: StepContext) -> list[Candidate]:
+        raise NotImplementedError
+
+    def correct(self, trial: Plane, points: np.ndarray, ctx: StepContext) -> Plane:
+        return correct(trial, points, ctx.previous, ctx.params.window)[0]
+
+
+class GaussFitStepper(Stepper):
+    """The paper's step: Gauss-map plane fit, then translate/rotate into the window."""
+
+    def propose(self, ctx: StepContext) -> list[Candidate]:
+        fit = fit_direction(ctx.normals, ctx.previous.normal)
+        name = "fit" if fit.condition == "ok" else f"fit-{fit.condition}"
+        return [Candidate(name, fit.direction, ctx.params.layer_height)]
 
 
 def _height(mesh: Mesh, faces: np.ndarray, plane: Plane) -> float:

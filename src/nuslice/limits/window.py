@@ -74,9 +74,12 @@ def correct(trial: Plane, points: np.ndarray, previous: Plane, window: Window) -
     -----
     Translation moves the plane along ``n_i`` by the shortfall (``hMax - zMax`` or
     ``hMin - zMin``), which shifts every thickness by that amount where the wall is
-    parallel to ``n_i``. Rotation turns ``d_i`` towards ``n_i`` by
-    ``arctan(((zMax - hMax) - (zMin - hMin)) / (yMax - yMin))`` about
-    ``x = d_i x n_i``; it never turns past ``n_i``. When the axis vanishes
+    parallel to ``n_i``; a spread wider than the window by less than the tolerance
+    is centred in it instead. Rotation turns ``d_i`` towards ``n_i`` by
+    ``arctan(((zMax - hMax) - (zMin - hMin) + tol) / (yMax - yMin))`` about
+    ``x = d_i x n_i`` (the paper's angle, aimed ``tol`` inside the window so that
+    the iteration cannot stall on ever smaller rotations); it never turns past
+    ``n_i``. When the axis vanishes
     (``d_i`` parallel to ``n_i``, pitfall 7) the thickness is uniform over the
     loops, so a translation always suffices.
     """
@@ -85,17 +88,21 @@ def correct(trial: Plane, points: np.ndarray, previous: Plane, window: Window) -
     zmin, zmax = float(z.min()), float(z.max())
     axis = np.cross(trial.normal, n)
     s = float(np.linalg.norm(axis))
-    if zmax - zmin <= window.width or s < AXIS_EPS:
-        shift = window.high - zmax if zmax > window.high else window.low - zmin
-        if zmax > window.high and zmin + shift < window.low:
-            # the spread is a hair wider than the window (rounding): centre it
+    spread = zmax - zmin
+    if spread <= window.width + 2 * window.tol or s < AXIS_EPS:
+        if spread > window.width:
+            # wider than the window by less than its tolerance: centre it
             shift = 0.5 * (window.high + window.low) - 0.5 * (zmax + zmin)
+        else:
+            shift = window.high - zmax if zmax > window.high else window.low - zmin
         return Plane(trial.origin + shift * n, trial.normal), "translate"
     xa = axis / s
     ya = np.cross(xa, n)
     y = (points - previous.origin) @ ya
     span = float(y.max() - y.min())
-    excess = (zmax - window.high) - (zmin - window.low)
+    # aim a tolerance inside the window, so that a nearly-right rotation is not
+    # followed by ever smaller ones (the response to a rotation is not linear)
+    excess = spread - window.width + window.tol
     angle = float(np.arctan2(excess, max(span, 1e-12)))
     tilt = float(np.arctan2(s, trial.normal @ n))
     if angle >= tilt:

@@ -249,6 +249,7 @@ def slice_prepared(
         report()
 
     stepper = stepper or GaussFitStepper()
+    replanned = False  # the end of the stack was re-planned once already
     while True:
         if len(layers) >= params.max_layers:
             warnings.append(f"stopped after {params.max_layers} layers (the limit for this part)")
@@ -302,8 +303,24 @@ def slice_prepared(
                 b_samples, _ = sample_loops(below[0], params.sampling_distance)
                 b_prev = _centroid_on(below[1], b_samples if len(b_samples) else below[0].points)
                 b_seeds = np.unique(below[0].faces[below[0].faces >= 0])
-                b_rem = _remainder(mesh, b_prev, b_seeds, params.max_thickness + win.tol, eps)
+                b_rem = _remainder(mesh, b_prev, b_seeds, 2 * params.max_thickness + win.tol, eps)
                 t_b = _height(mesh, b_rem, b_prev)
+                half = 0.5 * t_b
+                if (
+                    not replanned
+                    and t_b > params.max_thickness + win.tol
+                    and params.min_thickness - win.tol <= half <= params.max_thickness + win.tol
+                ):
+                    # too thick to merge: share what is left over the last two layers
+                    plane = b_prev.offset(half)
+                    cut = _cut(mesh, plane, b_prev, b_seeds, eps)
+                    if cut is not None:
+                        layers.pop()
+                        fronts.pop()
+                        front_sec, front_plane, parent = below[0], below[1], last.parent
+                        accept(cut, plane, b_prev, spent + last.iterations, "layer", "parallel")
+                        replanned = True
+                        continue
                 if params.min_thickness - win.tol <= t_b <= params.max_thickness + win.tol:
                     cap = _cap(mesh, b_prev, t_b, b_seeds, eps, H)
                     if cap is not None:

@@ -215,7 +215,14 @@ def slice_prepared(
     layers: list[Layer] = []
     front_sec = sec0
     front_plane = base
-    fronts: list[tuple[Section, Plane]] = [(sec0, base)]  # the section under each layer, base first
+    # The build plate supports everything within reach of it: the first layer's seeds
+    # are all faces that come within max_thickness of the base plane (a foot that
+    # starts a hair above the plate is deposited on it), not only the base section's.
+    dbase = (mesh.vertices @ base.normal - float(base.origin @ base.normal))[mesh.faces]
+    near_base = np.flatnonzero((dbase.max(axis=1) >= -eps) & (dbase.min(axis=1) <= params.max_thickness + eps))
+    base_seeds = np.union1d(near_base, sec0.faces[sec0.faces >= 0])
+    # the section under each layer with its plane and seed faces, base first
+    fronts: list[tuple[Section, Plane, np.ndarray]] = [(sec0, base, base_seeds)]
     parent: int | None = None
 
     def report():
@@ -243,7 +250,7 @@ def slice_prepared(
             step=step,
         )
         layers.append(layer)
-        fronts.append((cut.sec, top))
+        fronts.append((cut.sec, top, np.unique(cut.sec.faces[cut.sec.faces >= 0])))
         covered[cut.reached] = True
         front_sec, front_plane, parent = cut.sec, top, layer.index
         report()
@@ -258,7 +265,7 @@ def slice_prepared(
         samples, sfaces = sample_loops(front_sec, params.sampling_distance)
         prev = _centroid_on(front_plane, samples if len(samples) else front_sec.points)
         n_i = prev.normal
-        seeds = np.unique(front_sec.faces[front_sec.faces >= 0])
+        seeds = fronts[-1][2]
         ctx = StepContext(mesh, params, prev, front_sec, samples, mesh.face_normals[sfaces], seeds)
         if params.uniform:
             candidates = [Candidate("uniform", n_i, H, correctable=False)]
@@ -302,7 +309,7 @@ def slice_prepared(
                 below = fronts[-2]
                 b_samples, _ = sample_loops(below[0], params.sampling_distance)
                 b_prev = _centroid_on(below[1], b_samples if len(b_samples) else below[0].points)
-                b_seeds = np.unique(below[0].faces[below[0].faces >= 0])
+                b_seeds = below[2]
                 b_rem = _remainder(mesh, b_prev, b_seeds, 2 * params.max_thickness + win.tol, eps)
                 t_b = _height(mesh, b_rem, b_prev)
                 half = 0.5 * t_b

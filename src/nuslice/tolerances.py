@@ -26,6 +26,10 @@ AXIS_EPS : float
 CAP_RTOL : float
     Material thinner than ``CAP_RTOL * layer_height`` above the last layer is
     considered already covered (no cap layer is added for it).
+CULL_RTOL : float
+    Relative widening (times the part's size plus its distance from the origin) of
+    the bounding-volume tests of the spatial face index, so that rounding never
+    drops a face a plane query must return. It only makes candidate sets larger.
 """
 
 SECTION_EPS: float = 1e-9
@@ -34,3 +38,4 @@ WINDOW_RTOL: float = 1e-9
 FIT_RCOND: float = 1e-3
 AXIS_EPS: float = 1e-9
 CAP_RTOL: float = 1e-3
+CULL_RTOL: float = 1e-9

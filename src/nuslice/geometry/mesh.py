@@ -119,12 +119,49 @@ class Mesh:
 
     # ------------------------------------------------------------------ topology
     @cached_property
-    def _edge_data(self) -> tuple[np.ndarray, np.ndarray]:
+    def _edge_data(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unique edges, the edge id of every half-edge, and the half-edges sorted by edge.
+
+        Returns
+        -------
+        edges : (e, 2) int64
+            Unique undirected edges, vertex pairs sorted, in lexicographic order.
+        face_edges : (m, 3) int64
+            Edge id of each half-edge.
+        order : (3m,) int64
+            Half-edge ids (``3 * face + k``) sorted by edge id, stably (ties keep
+            half-edge order); it serves :attr:`face_neighbors` without a second sort.
+
+        Notes
+        -----
+        Each undirected edge is packed into one int64 key ``lo * n + hi`` and the keys
+        are sorted once: the order of the keys is the lexicographic order of the
+        pairs, so the ids equal those of ``np.unique(pairs, axis=0)`` at a fraction
+        of its time and memory.
+        """
         f = self.faces
-        he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)  # (3m, 2)
-        key = np.sort(he, axis=1)
-        edges, inverse = np.unique(key, axis=0, return_inverse=True)
-        return edges, inverse.reshape(-1, 3)
+        m = len(f)
+        n = max(len(self.vertices), 1)
+        a = f.ravel()
+        b = np.roll(f, -1, axis=1).ravel()
+        key = np.minimum(a, b) * n + np.maximum(a, b)  # (3m,) int64; n**2 < 2**63 for n < 3e9
+        del a, b
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+        del key
+        new = np.empty(len(ks), bool)
+        if len(ks):
+            new[0] = True
+            np.not_equal(ks[1:], ks[:-1], out=new[1:])
+        eid_sorted = np.cumsum(new) - 1
+        uk = ks[new]
+        del ks, new
+        edges = np.empty((len(uk), 2), np.int64)
+        np.floor_divide(uk, n, out=edges[:, 0])
+        np.subtract(uk, edges[:, 0] * n, out=edges[:, 1])
+        inverse = np.empty(3 * m, np.int64)
+        inverse[order] = eid_sorted
+        return edges, inverse.reshape(m, 3), order
 
     @cached_property
     def edges(self) -> np.ndarray:
@@ -149,18 +186,30 @@ class Mesh:
         """
         fe = self.face_edges.ravel()
         m = len(self.faces)
-        face_of = np.repeat(np.arange(m), 3)
-        order = np.argsort(fe, kind="stable")
+        order = self._edge_data[2]  # half-edges sorted by edge id (stable)
         fe_s = fe[order]
-        # for each half-edge, the neighbour is the other half-edge in its edge group
-        start = np.searchsorted(fe_s, fe_s, side="left")
-        end = np.searchsorted(fe_s, fe_s, side="right")
-        pos = np.arange(len(fe_s))
+        k = len(fe_s)
+        # start / end of each half-edge's edge group in the sorted order, O(k)
+        pos = np.arange(k)
+        first = np.ones(k, bool)
+        first[1:] = fe_s[1:] != fe_s[:-1]
+        start = np.maximum.accumulate(np.where(first, pos, 0))
+        last = np.ones(k, bool)
+        last[:-1] = first[1:]
+        end = (np.minimum.accumulate(np.where(last, pos, k)[::-1])[::-1]) + 1
+        del first, last
         other = np.where(pos == start, np.minimum(start + 1, end - 1), start)
-        nb_sorted = np.where(end - start >= 2, face_of[order][other], -1)
+        nb_sorted = np.where(end - start >= 2, order[other] // 3, -1)
         nb = np.empty_like(nb_sorted)
         nb[order] = nb_sorted
         return nb.reshape(m, 3)
+
+    @cached_property
+    def face_index(self):
+        """FaceIndex: the spatial index of the faces for plane queries (see :mod:`nuslice.geometry.index`)."""
+        from .index import FaceIndex
+
+        return FaceIndex(self.vertices, self.faces)
 
     @cached_property
     def boundary_edge_count(self) -> int:

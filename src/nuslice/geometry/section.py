@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .index import vertex_dots
 from .mesh import Mesh
 from .plane import Plane
 
@@ -117,7 +118,8 @@ class Section:
 
     def subset(self, loops) -> "Section":
         """A new section with only the loops ``loops`` (indices or a boolean mask), in that order."""
-        idx = np.arange(self.n_loops)[np.asarray(loops)] if len(self.offsets) > 1 else np.zeros(0, int)
+        sel = np.asarray(loops)
+        idx = np.flatnonzero(sel) if sel.dtype == bool else sel.astype(np.int64).reshape(-1)
         counts = np.diff(self.offsets)[idx]
         offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         take = np.concatenate([np.arange(self.offsets[i], self.offsets[i + 1]) for i in idx]) if len(idx) else np.zeros(0, np.int64)
@@ -168,9 +170,16 @@ class Section:
 
 
 def vertex_distances(mesh: Mesh, plane: Plane, vertices: np.ndarray | None = None) -> np.ndarray:
-    """Signed distances of mesh vertices (all, or the indices ``vertices``) to ``plane``."""
+    """Signed distances of mesh vertices (all, or the indices ``vertices``) to ``plane``.
+
+    Returns
+    -------
+    (n,) or (k,) float
+        ``v . normal - origin . normal``, elementwise (see :func:`~nuslice.geometry.index.vertex_dots`),
+        so a vertex gets the same value whichever subset it is computed in.
+    """
     v = mesh.vertices if vertices is None else mesh.vertices[vertices]
-    return (v - plane.origin) @ plane.normal
+    return vertex_dots(v, plane.normal) - float(plane.origin @ plane.normal)
 
 
 def _list_rank(nxt: np.ndarray) -> np.ndarray:
@@ -201,9 +210,11 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
     plane : Plane
         The cutting plane.
     faces : (k,) int, optional
-        Only these faces are considered (a culled candidate set: it must contain
+        Only these faces are considered (a culled candidate set, in any order, e.g.
+        from :meth:`~nuslice.geometry.index.FaceIndex.near_plane`: it must contain
         every face the plane crosses, or the loops come out open). All faces when
-        omitted.
+        omitted. A candidate set that holds every crossed face gives exactly the
+        section of the whole mesh.
     bias : float
         Vertices with signed distance ``>= -bias`` count as above (see the module's
         tie rule): the section is that of the plane moved by ``-bias`` along its
@@ -214,26 +225,38 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
     -------
     Section
         Closed loops, then open chains (only where the mesh has a boundary). Loops
-        are ordered by their first face index; each starts at its lowest local face.
+        are ordered by their lowest face id; each closed loop starts at its lowest
+        face id.
         Closed loops with fewer than three distinct points (the plane only touches
         the mesh) are left out; consecutive repeated points (plane through a
         vertex) are merged.
     """
-    cand = np.arange(mesh.n_faces) if faces is None else np.asarray(faces, dtype=np.int64)
-    if len(cand) == 0:
-        return Section.empty(plane)
-    fv = mesh.faces[cand]
-    if faces is None or 3 * len(cand) > len(mesh.vertices):
-        above = ((mesh.vertices @ plane.normal) >= float(plane.origin @ plane.normal) - bias)[fv]
+    thr = float(plane.origin @ plane.normal) - bias
+    if faces is None:
+        # every vertex once, then its side looked up per face corner
+        above = (vertex_dots(mesh.vertices, plane.normal) >= thr)[mesh.faces]
+        cand = None
     else:
-        uv, inv = np.unique(fv.ravel(), return_inverse=True)
-        above = ((mesh.vertices[uv] @ plane.normal) >= float(plane.origin @ plane.normal) - bias)[inv].reshape(-1, 3)
-    n_above = above.sum(axis=1)
-    crossing = (n_above > 0) & (n_above < 3)
+        cand = np.asarray(faces, dtype=np.int64).reshape(-1)
+        if len(cand) == 0:
+            return Section.empty(plane)
+        # per face corner: no np.unique over the candidates' vertices; the same
+        # elementwise dot as above, so a vertex is classified identically
+        above = vertex_dots(mesh.vertices[mesh.faces[cand]], plane.normal) >= thr
+    # crossed: the three corners are not all on one side
+    crossing = (above[:, 0] != above[:, 1]) | (above[:, 0] != above[:, 2])
     if not crossing.any():
         return Section.empty(plane)
-    cf = cand[crossing]
-    sa = above[crossing]
+    if cand is None:
+        cf = np.flatnonzero(crossing)
+        sa = above[cf]
+    else:
+        cf = cand[crossing]
+        sa = above[crossing]
+        # candidate sets come in any order (blocks of a spatial index): order the
+        # crossed faces by id, so the result does not depend on the candidates
+        o = np.argsort(cf, kind="stable")
+        cf, sa = cf[o], sa[o]
     sb = np.roll(sa, -1, axis=1)
     up_k = np.argmax(~sa & sb, axis=1)
     down_k = np.argmax(sa & ~sb, axis=1)

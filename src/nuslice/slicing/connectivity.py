@@ -15,6 +15,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane
 
@@ -30,27 +31,38 @@ def between_faces(mesh: Mesh, lower: Plane, upper: Plane, *, faces: np.ndarray |
     lower, upper : Plane
         Plane ``i`` and plane ``i + 1``.
     faces : (k,) int, optional
-        Candidate faces (all when omitted).
+        Candidate faces in any order (all when omitted), e.g. from
+        :meth:`~nuslice.geometry.index.FaceIndex.between`; any superset of the
+        faces that pass gives the same answer.
     pad : float
         Tolerance added to both planes.
 
     Returns
     -------
     (j,) int
-        Face ids (a subset of ``faces``) whose vertices reach above ``lower`` and
+        Face ids (a subset of ``faces``, in its order) whose vertices reach above ``lower`` and
         below ``upper`` (or, where the planes cross, below ``lower`` and above
         ``upper``). The test is on vertex ranges, so it is conservative: it never
         misses a face that truly has a point between the planes.
     """
-    cand = np.arange(mesh.n_faces) if faces is None else np.asarray(faces, dtype=np.int64)
-    if len(cand) == 0:
-        return cand
-    fv = mesh.faces[cand]
-    v = mesh.vertices
-    a = (v @ lower.normal - lower.origin @ lower.normal)[fv] if faces is None or 3 * len(cand) > len(v) else (v[fv.ravel()] @ lower.normal - lower.origin @ lower.normal).reshape(-1, 3)
-    b = (v @ upper.normal - upper.origin @ upper.normal)[fv] if faces is None or 3 * len(cand) > len(v) else (v[fv.ravel()] @ upper.normal - upper.origin @ upper.normal).reshape(-1, 3)
-    a0, a1 = a.min(axis=1), a.max(axis=1)
-    b0, b1 = b.min(axis=1), b.max(axis=1)
+    if faces is None:
+        cand = np.arange(mesh.n_faces)
+        a = (vertex_dots(mesh.vertices, lower.normal) - float(lower.origin @ lower.normal))[mesh.faces]
+        b = (vertex_dots(mesh.vertices, upper.normal) - float(upper.origin @ upper.normal))[mesh.faces]
+    else:
+        cand = np.asarray(faces, dtype=np.int64).reshape(-1)
+        if len(cand) == 0:
+            return cand
+        # per face corner, with the same elementwise dot as the full path (identical tests)
+        corners = mesh.vertices[mesh.faces[cand]]  # (k, 3, 3)
+        a = vertex_dots(corners, lower.normal) - float(lower.origin @ lower.normal)
+        b = vertex_dots(corners, upper.normal) - float(upper.origin @ upper.normal)
+    # min / max over the three corners as two elementwise ops (a reduction over a
+    # length-3 axis is several times slower)
+    a0 = np.minimum(np.minimum(a[:, 0], a[:, 1]), a[:, 2])
+    a1 = np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
+    b0 = np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2])
+    b1 = np.maximum(np.maximum(b[:, 0], b[:, 1]), b[:, 2])
     ok = ((a1 >= -pad) & (b0 <= pad)) | ((a0 <= pad) & (b1 >= -pad))
     return cand[ok]
 

@@ -132,6 +132,13 @@ def make_params(
         )
     if mesh.scale / s > 1e6:
         raise ValueError(f"sampling_distance ({s:g} mm) is too small for a part {mesh.scale:.3g} mm across")
+    dist = mesh.vertices @ n - float(o @ n)
+    eps = SECTION_EPS * mesh.scale
+    if not (dist.min() < eps < dist.max()):
+        raise ValueError(
+            "the base plane does not cut the part: move --base-origin onto the part "
+            f"(the part spans {float(dist.min()):.3g} to {float(dist.max()):.3g} mm from it along the base normal)"
+        )
     # a stack can wind (helices): allow many times the straight-line count
     max_layers = int(50 * max(extent, mesh.scale) / a) + 100
     return SliceParams(h, a, b, o, n, s, int(max_iterations), max_layers)

@@ -238,6 +238,7 @@ def figure(
     *,
     note: str | None = None,
     title: str | None = None,
+    name: str | None = None,
     support_angle: float = 45.0,
     max_faces: int = 150_000,
     mesh_opacity: float = 0.18,
@@ -256,7 +257,9 @@ def figure(
     note : str, optional
         A line shown above the plot.
     title : str, optional
-        Default: the part name, layer count and thickness range.
+        Default: ``name``, layer count and thickness range.
+    name : str, optional
+        The part's name for the title; default the input file's name, or "part".
     support_angle : float
         Facets overhanging their layer's direction by more than this (deg) are
         drawn in the "needs support" trace.
@@ -380,7 +383,7 @@ def figure(
         zaxis=dict(title="z (mm)", range=[float(lo[2]), float(hi[2])], autorange=False),
         aspectmode="manual",
         aspectratio=dict(x=float(ratio[0]), y=float(ratio[1]), z=float(ratio[2])),
-        camera=dict(eye=dict(x=1.5, y=-1.5, z=0.9)),
+        camera=dict(eye=dict(x=1.2, y=-1.25, z=0.75)),
     )
 
     colour_buttons = []
@@ -457,8 +460,9 @@ def figure(
         )
     s = result.summary or {}
     if title is None:
-        part = Path(str(result.input.get("file"))).name if (result.input or {}).get("file") else "part"
-        title = f"{part}: {n} layers"
+        if name is None:
+            name = Path(str(result.input.get("file"))).name if (result.input or {}).get("file") else "part"
+        title = f"{name}: {n} layers"
         if n:
             title += f", thickness {float(np.nanmin(arr['thickness'])):.3f} .. {float(np.nanmax(arr['thickness'])):.3f} mm"
         if params.get("min_thickness") is not None:
@@ -517,7 +521,7 @@ POST_SCRIPT = r"""
   }
   var zfull = Float32Array.from(dec(gd.data[cfg.loops].z));
   var last = cfg.ends.length - 1;
-  var state = {ready: true, upto: last, layers: cfg.ends.length, points: zfull.length,
+  var state = {ready: true, ms: Math.round(performance.now()), upto: last, layers: cfg.ends.length, points: zfull.length,
                shown: zfull.length, colour: cfg.colours[0], support: false};
   var el = document.getElementById('nuslice-status');
   if (!el) {

@@ -64,13 +64,19 @@ def _basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def loop_signed_areas(points: np.ndarray, offsets: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """Signed area of every (closed) loop about ``normal`` (positive = counter-clockwise seen from its tip)."""
     u, v = _basis(normal)
-    out = np.zeros(len(offsets) - 1)
-    for i in range(len(offsets) - 1):
-        p = points[offsets[i] : offsets[i + 1]]
-        c = p - p.mean(axis=0)
-        x, y = c @ u, c @ v
-        out[i] = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-    return out
+    offsets = np.asarray(offsets)
+    nl = len(offsets) - 1
+    if nl == 0:
+        return np.zeros(0)
+    lid = np.repeat(np.arange(nl), np.diff(offsets))
+    cnt = np.diff(offsets)
+    cen = np.stack([np.bincount(lid, weights=points[:, j], minlength=nl) for j in range(3)], axis=1) / cnt[:, None]
+    c = points - cen[lid]
+    x, y = c @ u, c @ v
+    nxt = np.arange(1, len(points) + 1)
+    nxt[offsets[1:] - 1] = offsets[:-1]
+    cross = x * y[nxt] - x[nxt] * y
+    return 0.5 * np.add.reduceat(cross, offsets[:-1])
 
 
 def face_adjacency(faces: np.ndarray):
@@ -110,8 +116,11 @@ def flood_faces(adj, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     return out
 
 
-def wedge_faces(triangles: np.ndarray, lower_o, lower_n, upper_o, upper_n, pad: float) -> np.ndarray:
-    """Exact test: which triangles have a point ``x`` with ``lower(x) >= -pad`` and ``upper(x) <= pad``.
+def wedge_faces(triangles: np.ndarray, lower_o, lower_n, upper_o, upper_n, pad: float, upper_pad: float | None = None) -> np.ndarray:
+    """Exact test: which triangles have a point ``x`` with ``lower(x) >= -pad`` and ``upper(x) <= upper_pad``.
+
+    ``upper_pad`` defaults to ``pad``; a negative ``upper_pad`` excludes faces that
+    lie in the upper plane (they bound material *above* the layer, not in it).
 
     The image of a triangle under ``x -> (lower(x), upper(x))`` is the 2-D triangle of
     its corners' values; it meets the quadrant ``{a >= -pad, b <= pad}`` iff a corner
@@ -119,6 +128,8 @@ def wedge_faces(triangles: np.ndarray, lower_o, lower_n, upper_o, upper_n, pad: 
     """
     a = (triangles - lower_o) @ lower_n  # (m, 3)
     b = (triangles - upper_o) @ upper_n
+    if upper_pad is not None:
+        b = b + (pad - upper_pad)  # now the condition reads b <= pad
     inq = (a >= -pad) & (b <= pad)
     hit = inq.any(axis=1)
     rest = np.flatnonzero(~hit & (a.max(axis=1) >= -pad) & (b.min(axis=1) <= pad))
@@ -312,7 +323,8 @@ def check_result(
         Proxy for "no distant loop picked up": every kept loop must have a point
         within ``max_jump`` of the parent layer's points (3-D). Default
         ``3 B + H + 2 * longest mesh edge``. ``np.inf`` disables the proxy (the exact
-        surface-connectivity check always runs).
+        surface-connectivity check always runs). Not applied to the first layer: the
+        build plate supports every foot within ``max_thickness`` of it.
     adjacent : float, optional
         Every loop of the full plane section with a point within ``adjacent`` of
         the parent's points must be in the layer. Default ``B / 2``.
@@ -368,8 +380,12 @@ def check_result(
             if "base" not in parent_pts_cache:
                 import nuslice
 
+                # the build plate supports every foot that comes within max_thickness
+                # of it: the first layer's seeds are all the faces in that band
                 s = nuslice.section(mesh, base.offset(pad))
-                parent_pts_cache["base"] = (s.points, np.unique(s.faces[s.faces >= 0]))
+                d = (tris - base.origin) @ base.normal
+                near = np.flatnonzero((d.max(axis=1) >= -pad) & (d.min(axis=1) <= B + TH_RTOL * H + pad))
+                parent_pts_cache["base"] = (s.points, np.union1d(near, s.faces[s.faces >= 0]))
             return parent_pts_cache["base"]
         p = layers[l.parent]
         return p.points, np.unique(p.faces[p.faces >= 0])
@@ -389,9 +405,15 @@ def check_result(
                 _fail(f"cap layer {l.index} is {g['thickness_max']:.3g} mm thin, below min_thickness, without a warning")
 
         # no distant loop: every kept region touches the faces between the planes
-        # that are connected (own flood) to the parent's loops
+        # that are connected (own flood) to the parent's loops. The faces allowed are
+        # those with a point on or above the lower plane and strictly below the upper
+        # one (a face lying in the upper plane bounds material above the layer and
+        # connects nothing in it), plus the faces the upper plane crosses.
         ppts, pfaces = parent_points(l)
-        wedge = wedge_faces(tris, pp.origin, pp.normal, l.plane.origin, l.plane.normal, pad)
+        full = nuslice.section(mesh, l.plane)
+        wedge = wedge_faces(tris, pp.origin, pp.normal, l.plane.origin, l.plane.normal, pad, upper_pad=-pad)
+        wedge[full.faces[full.faces >= 0]] = True
+        wedge[l.faces[l.faces >= 0]] = True
         reach = flood_faces(adj, wedge, pfaces)
         flooded_any |= reach
         off = l.offsets
@@ -405,7 +427,7 @@ def check_result(
                     f"layer {l.index}: loop {k} (centroid {np.round(c, 3).tolist()}) is not surface-connected "
                     "to the parent's loops through the faces between the two planes (a distant loop)"
                 )
-            if tree is not None and not l.hole[k]:
+            if tree is not None and not l.hole[k] and l.parent is not None:
                 dmin = float(tree.query(l.loop(k), k=1)[0].min())
                 rep.max_jump = max(rep.max_jump, dmin)
                 if dmin > max_jump:
@@ -416,7 +438,6 @@ def check_result(
 
         # no adjacent loop dropped
         if check_full_section:
-            full = nuslice.section(mesh, l.plane)
             ltree = cKDTree(l.points)
             for k in range(full.n_loops):
                 q = full.loop(k)

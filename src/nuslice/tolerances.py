@@ -23,6 +23,10 @@ FIT_RCOND : float
 AXIS_EPS : float
     A rotation axis ``|d x n|`` shorter than this (a sine, so radians) is treated as
     vanishing: the planes are parallel and only a translation is applied.
+TINY_LOOP : float
+    A closed section loop whose mean width (area / perimeter) is below
+    ``TINY_LOOP * scale`` is a plane touching the mesh at a vertex or along an
+    edge, not a contour: it is dropped.
 CAP_RTOL : float
     Material thinner than ``CAP_RTOL * layer_height`` above the last layer is
     considered already covered (no cap layer is added for it).
@@ -39,3 +43,4 @@ FIT_RCOND: float = 1e-3
 AXIS_EPS: float = 1e-9
 CAP_RTOL: float = 1e-3
 CULL_RTOL: float = 1e-9
+TINY_LOOP: float = 1e-7

@@ -21,7 +21,7 @@ EXIT_USAGE = 2
 # further sub-commands: each module has ``register(subparsers)``, adding its parsers
 # with ``set_defaults(func=...)``; a command function takes the parsed args and
 # returns the exit status
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("compare", "report", "view")
 
 
 class CliError(Exception):
@@ -200,6 +200,10 @@ def cmd_demo(args) -> int:
     if not args.quiet:
         print_summary(result, title=f"demo: {args.part}, H=2 mm, [1, 3] mm")
     print(f"layers file: {out}")
+    from ..viz.view3d import write_html
+
+    view = write_html(result, folder / f"{args.part}.view.html", name=args.part)
+    print(f"view: {view}")
     return 0
 
 

@@ -27,6 +27,8 @@ Use :func:`face_index` (cached on the mesh) rather than building one per call.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from ..tolerances import CULL_RTOL
@@ -37,6 +39,8 @@ __all__ = ["FaceIndex", "face_index", "morton_codes", "vertex_dots"]
 #: Faces per block: small enough that a plane's candidate set is tight, large
 #: enough that the per-query scan over the blocks stays negligible.
 BLOCK_SIZE = 32
+#: Blocks per superblock (the coarse level tested first).
+SUPER_SIZE = 32
 
 
 def vertex_dots(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -121,6 +125,10 @@ class FaceIndex:
         Half extents of that box.
     radius : (b,) float
         Radius of the sphere about ``center`` that holds every vertex of the block.
+    super_center, super_half : (s, 3) float
+        The same box for each superblock (``SUPER_SIZE`` consecutive blocks).
+    super_radius : (s,) float
+        A sphere about ``super_center`` holding the spheres of its blocks.
     slack : float
         Widening of every query range (``CULL_RTOL`` times the part's size and
         distance from the origin), so that rounding never drops a face.
@@ -132,12 +140,17 @@ class FaceIndex:
         m = len(f)
         self.block_size = B = int(block_size)
         self.n_faces = m
+        self._local = threading.local()
         if m == 0:
             self.block_faces = np.zeros((0, B), np.int64)
             self.center = np.zeros((0, 3))
             self.half = np.zeros((0, 3))
             self.radius = np.zeros(0)
+            self.super_center = np.zeros((0, 3))
+            self.super_half = np.zeros((0, 3))
+            self.super_radius = np.zeros(0)
             self.slack = 0.0
+            self._last_padded = False
             return
         lo, hi = v.min(axis=0), v.max(axis=0)
         self.slack = float(CULL_RTOL * (np.linalg.norm(hi - lo) + np.abs(np.concatenate([lo, hi])).max()))
@@ -169,6 +182,17 @@ class FaceIndex:
             np.maximum(r2, np.einsum("ijk,ijk->ij", d, d).max(axis=1), out=r2)
         self.radius = np.sqrt(r2)
         self._last_padded = nb * B > m
+        # second level: superblocks of SUPER_SIZE consecutive blocks, bounding their blocks
+        S = SUPER_SIZE
+        ns = -(-nb // S)
+        padb = np.concatenate([np.arange(nb), np.full(ns * S - nb, nb - 1)]).reshape(ns, S)
+        smin = (self.center - self.half)[padb].min(axis=1)
+        smax = (self.center + self.half)[padb].max(axis=1)
+        self.super_center = 0.5 * (smin + smax)
+        self.super_half = 0.5 * (smax - smin)
+        reach = np.linalg.norm(self.center[padb] - self.super_center[:, None, :], axis=2) + self.radius[padb]
+        self.super_radius = reach.max(axis=1)
+        self._local = threading.local()
 
     # ------------------------------------------------------------------ internals
     @property
@@ -179,20 +203,120 @@ class FaceIndex:
         """int: memory held by the index arrays."""
         return int(self.block_faces.nbytes + self.center.nbytes + self.half.nbytes + self.radius.nbytes)
 
-    def _range(self, plane: Plane) -> tuple[np.ndarray, np.ndarray]:
-        """(b,) float each: bounds of the signed distances of each block's vertices to ``plane``."""
-        n = plane.normal
-        c = self.center @ n - float(plane.origin @ n)
-        r = np.minimum(self.radius, self.half @ np.abs(n)) + self.slack
-        return c - r, c + r
+    def _ranges(self, planes, test) -> np.ndarray:
+        """Face ids of the blocks whose distance ranges to ``planes`` pass ``test``.
 
-    def _gather(self, hit: np.ndarray) -> np.ndarray:
-        """(k,) int64: the faces of the blocks selected by the boolean mask ``hit``."""
-        idx = np.flatnonzero(hit)
-        out = self.block_faces[idx].ravel()
+        Parameters
+        ----------
+        planes : sequence of Plane
+        test : callable
+            ``test(ranges) -> (j,) bool`` with ``ranges`` a list of ``(lo, hi)``
+            pairs of (j,) float arrays, one pair per plane: bounds of the signed
+            distances of each volume's vertices to that plane.
+
+        Returns
+        -------
+        (k,) int64
+            Faces of the passing blocks, block by block. Superblocks are tested
+            first, then only the blocks inside the passing ones.
+        """
+        ns = len(self.super_center)
+        if ns == 0:
+            return np.zeros(0, np.int64)
+        ns_hit = np.flatnonzero(test(self._bounds(planes, self.super_center, self.super_half, self.super_radius)))
+        if len(ns_hit) == 0:
+            return np.zeros(0, np.int64)
+        blocks = (ns_hit[:, None] * SUPER_SIZE + np.arange(SUPER_SIZE)).ravel()
+        if blocks[-1] >= self.n_blocks:
+            blocks = blocks[blocks < self.n_blocks]
+        ok = test(self._bounds(planes, self.center[blocks], self.half[blocks], self.radius[blocks]))
+        idx = blocks[ok]
+        out = self.block_faces.take(idx, axis=0).ravel()
         if self._last_padded and len(idx) and idx[-1] == self.n_blocks - 1:
             out = out[out >= 0]
         return out
+
+    def _bounds(self, planes, center, half, radius) -> list[tuple[np.ndarray, np.ndarray]]:
+        out = []
+        for plane in planes:
+            n = plane.normal
+            c = center @ n - float(plane.origin @ n)
+            r = np.minimum(radius, half @ np.abs(n))
+            r += self.slack
+            out.append((c - r, c + r))
+        return out
+
+    def _buffer(self, name: str) -> np.ndarray:
+        """(m,) int64: a per-thread scratch array (one entry per face), created zeroed on first use."""
+        buf = getattr(self._local, name, None)
+        if buf is None:
+            buf = np.zeros(max(self.n_faces, 1), np.int64)
+            setattr(self._local, name, buf)
+        return buf
+
+    def stamps(self) -> tuple[np.ndarray, int]:
+        """A per-thread stamp array and a fresh generation ``g``.
+
+        Returns
+        -------
+        stamps : (m,) int64
+            Every entry is below ``g`` (left over from earlier generations), so a
+            caller may mark faces with ``g`` and ``g + 1`` without clearing.
+        g : int
+        """
+        st = self._buffer("stamps")
+        g = getattr(self._local, "gen", 0) + 2
+        self._local.gen = g
+        return st, g
+
+    def first_occurrences(self, ids: np.ndarray) -> np.ndarray:
+        """``ids`` without repeats (one occurrence of each kept), in O(len(ids)) without a sort.
+
+        Parameters
+        ----------
+        ids : (k,) int
+            Face ids in ``[0, m)``.
+
+        Returns
+        -------
+        (j,) int64
+        """
+        ids = np.asarray(ids, dtype=np.int64)
+        if len(ids) < 2:
+            return ids
+        buf = self._buffer("first")
+        r = np.arange(len(ids))
+        buf[ids] = r
+        return ids[buf.take(ids) == r]
+
+    def local_positions(self, ids: np.ndarray, query: np.ndarray) -> np.ndarray:
+        """Position of each ``query`` face id in the array ``ids``, -1 where it is absent.
+
+        A sparse-set lookup through a per-thread scratch array of one entry per
+        face: O(len(ids) + len(query)), no sort and no clearing (stale entries are
+        rejected by checking ``ids[pos] == query``).
+
+        Parameters
+        ----------
+        ids : (k,) int
+            Face ids (if one repeats, one of its positions is given).
+        query : (q,) int
+            Face ids to look up; negative ids give -1.
+
+        Returns
+        -------
+        (q,) int64
+        """
+        ids = np.asarray(ids, dtype=np.int64)
+        query = np.asarray(query, dtype=np.int64)
+        buf = self._buffer("positions")
+        k = len(ids)
+        buf[ids] = np.arange(k)
+        valid = query >= 0
+        p = buf.take(np.where(valid, query, 0))
+        ok = valid & (p >= 0) & (p < k)
+        ok[ok] = ids.take(p[ok]) == query[ok]
+        return np.where(ok, p, -1)
 
     # ------------------------------------------------------------------ queries
     def near_plane(self, plane: Plane, *, bias: float = 0.0) -> np.ndarray:
@@ -211,8 +335,7 @@ class FaceIndex:
             Candidate face ids, block by block (not sorted): a superset of the faces
             with vertices on both sides of the plane.
         """
-        lo, hi = self._range(plane)
-        return self._gather((lo <= -bias) & (hi >= -bias))
+        return self._ranges([plane], lambda r: (r[0][0] <= -bias) & (r[0][1] >= -bias))
 
     def between(self, lower: Plane, upper: Plane, *, pad: float = 0.0) -> np.ndarray:
         """Faces that may pass :func:`~nuslice.slicing.connectivity.between_faces`.
@@ -231,10 +354,11 @@ class FaceIndex:
             reach above ``lower`` and below ``upper``, or below ``lower`` and above
             ``upper``.
         """
-        alo, ahi = self._range(lower)
-        blo, bhi = self._range(upper)
-        hit = ((ahi >= -pad) & (blo <= pad)) | ((alo <= pad) & (bhi >= -pad))
-        return self._gather(hit)
+        def test(r):
+            (alo, ahi), (blo, bhi) = r
+            return ((ahi >= -pad) & (blo <= pad)) | ((alo <= pad) & (bhi >= -pad))
+
+        return self._ranges([lower, upper], test)
 
     def band(self, plane: Plane, low: float, high: float) -> np.ndarray:
         """Faces that may have a vertex range meeting ``[low, high]`` (signed distance to ``plane``).
@@ -245,8 +369,7 @@ class FaceIndex:
             Candidate face ids (not sorted): a superset of the faces with
             ``max(d) >= low`` and ``min(d) <= high``.
         """
-        lo, hi = self._range(plane)
-        return self._gather((hi >= low) & (lo <= high))
+        return self._ranges([plane], lambda r: (r[0][1] >= low) & (r[0][0] <= high))
 
 
 def face_index(mesh) -> FaceIndex:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .index import vertex_dots
+from ..tolerances import TINY_LOOP
 from .mesh import Mesh
 from .plane import Plane
 
@@ -200,6 +201,43 @@ def _list_rank(nxt: np.ndarray) -> np.ndarray:
         ptr[idx] = ptr[ptr[idx]]
 
 
+def _structures(nxt: np.ndarray) -> tuple[int, np.ndarray]:
+    """Label the chains and cycles of a successor map, by pointer doubling.
+
+    Parameters
+    ----------
+    nxt : (k,) int
+        Successor of each node, -1 at the end of a chain; injective on its
+        non-negative values, so the nodes form disjoint simple chains and cycles.
+
+    Returns
+    -------
+    n : int
+        Number of structures.
+    label : (k,) int64
+        Structure of each node, ``0 .. n - 1`` (the weak components of the graph,
+        as ``scipy.sparse.csgraph.connected_components`` would find them, up to
+        numbering). O(k log k) in ``ceil(log2 k)`` vectorised rounds, no Python
+        loop over nodes and no sparse-matrix construction.
+    """
+    k = len(nxt)
+    if k == 0:
+        return 0, np.zeros(0, np.int64)
+    nodes = np.arange(k)
+    ptr = np.where(nxt >= 0, nxt, nodes)  # a chain's tail points to itself
+    low = nodes.copy()
+    for _ in range(max(1, int(k - 1).bit_length())):
+        np.minimum(low, low.take(ptr), out=low)  # smallest node among the next 2**i
+        ptr = ptr.take(ptr)
+    # after 2**i >= k jumps a chain node points at its tail; a cycle's low is its smallest node
+    in_chain = nxt.take(ptr) < 0
+    raw = np.where(in_chain, ptr, low)
+    present = np.zeros(k, bool)
+    present[raw] = True
+    ids = np.cumsum(present) - 1
+    return int(ids[-1] + 1), ids.take(raw)
+
+
 def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: float = 0.0) -> Section:
     """Intersect ``mesh`` with ``plane``.
 
@@ -227,8 +265,9 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
         Closed loops, then open chains (only where the mesh has a boundary). Loops
         are ordered by their lowest face id; each closed loop starts at its lowest
         face id.
-        Closed loops with fewer than three distinct points (the plane only touches
-        the mesh) are left out; consecutive repeated points (plane through a
+        Closed loops with fewer than three distinct points, or whose mean width
+        (area / perimeter) is below ``TINY_LOOP`` times the part's size (the plane
+        only touches the mesh at a vertex or along an edge), are left out; consecutive repeated points (plane through a
         vertex) are merged.
     """
     thr = float(plane.origin @ plane.normal) - bias
@@ -242,7 +281,7 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
             return Section.empty(plane)
         # per face corner: no np.unique over the candidates' vertices; the same
         # elementwise dot as above, so a vertex is classified identically
-        above = vertex_dots(mesh.vertices[mesh.faces[cand]], plane.normal) >= thr
+        above = vertex_dots(mesh.triangles.take(cand, axis=0), plane.normal) >= thr
     # crossed: the three corners are not all on one side
     crossing = (above[:, 0] != above[:, 1]) | (above[:, 0] != above[:, 2])
     if not crossing.any():
@@ -260,7 +299,7 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
     sb = np.roll(sa, -1, axis=1)
     up_k = np.argmax(~sa & sb, axis=1)
     down_k = np.argmax(sa & ~sb, axis=1)
-    fe = mesh.face_edges[cf]
+    fe = mesh.face_edges.take(cf, axis=0)
     r = np.arange(len(cf))
     up_e = fe[r, up_k]
     down_e = fe[r, down_k]
@@ -275,7 +314,7 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
     nxt = np.where(hit, order[pos_c], -1)
     # keep the successor map injective (non-manifold edges): first claimant wins
     tgt = nxt[nxt >= 0]
-    if len(tgt) != len(np.unique(tgt)):
+    if len(tgt) and np.bincount(tgt, minlength=k).max() > 1:
         src = np.flatnonzero(nxt >= 0)
         _, first = np.unique(nxt[src], return_index=True)
         keep = np.zeros(len(src), bool)
@@ -283,12 +322,8 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
         nxt[src[~keep]] = -1
 
     # structures (loops and chains) are the weak components of the successor graph
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     src = np.flatnonzero(nxt >= 0)
-    g = coo_matrix((np.ones(len(src)), (src, nxt[src])), shape=(k, k))
-    n_struct, lab = connected_components(g, directed=True, connection="weak")
+    n_struct, lab = _structures(nxt)
     has_pred = np.zeros(k, bool)
     has_pred[nxt[src]] = True
     # a structure with a node that has no predecessor is an open chain, headed by it
@@ -321,6 +356,7 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
         return pa + t[:, None] * (pb - pa)
 
     pts_all = edge_points(down_e)
+    tiny = TINY_LOOP * mesh.scale
     # structures in order of their smallest face id for determinism; closed first
     struct_key = np.full(n_struct, np.iinfo(np.int64).max)
     np.minimum.at(struct_key, lab, cf)
@@ -351,8 +387,16 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
             if not closed:
                 keep[-1] = True
             p, f, e = p[keep], f[keep], e[keep]
-        if closed and len(p) < 3:
-            continue
+        if closed:
+            if len(p) < 3:
+                continue
+            # a sliver (the plane touches a vertex or runs along an edge) encloses no
+            # area: its mean width, area / perimeter, is below the tolerance
+            q = np.roll(p, -1, axis=0)
+            area = 0.5 * abs(float(np.cross(p - p[0], q - p[0]).sum(axis=0) @ plane.normal))
+            perimeter = float(np.linalg.norm(q - p, axis=1).sum())
+            if area <= tiny * perimeter:
+                continue
         if not closed and len(p) < 2:
             continue
         out_pts.append(p)

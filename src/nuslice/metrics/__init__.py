@@ -23,8 +23,16 @@ from .core import (
     part_metrics,
     weighted_percentile,
 )
+from .inputs import load_part, mesh_for_layers
+from .study import compare, parse_windows, strategy_names, sweep
 
 __all__ = [
+    "compare",
+    "load_part",
+    "mesh_for_layers",
+    "parse_windows",
+    "strategy_names",
+    "sweep",
     "FLAT_DEG",
     "FacetMetrics",
     "PartMetrics",

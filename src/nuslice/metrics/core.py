@@ -95,7 +95,7 @@ def overhang_angles(normals: np.ndarray, directions: np.ndarray) -> np.ndarray:
     f = np.asarray(normals, dtype=float).reshape(-1, 3)
     d = np.broadcast_to(np.asarray(directions, dtype=float), f.shape)
     c = np.einsum("ij,ij->i", f, d)
-    return np.degrees(np.arcsin(np.clip(-c, 0.0, 1.0)))
+    return np.abs(np.degrees(np.arcsin(np.clip(-c, 0.0, 1.0))))  # abs: no -0.0
 
 
 def cusp_heights(thickness: np.ndarray, normals: np.ndarray, directions: np.ndarray) -> np.ndarray:

@@ -19,7 +19,7 @@ from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane
 
-__all__ = ["between_faces", "flood", "reachable_faces"]
+__all__ = ["band_faces", "between_faces", "flood", "reachable_faces"]
 
 
 def between_faces(mesh: Mesh, lower: Plane, upper: Plane, *, faces: np.ndarray | None = None, pad: float = 0.0) -> np.ndarray:
@@ -54,7 +54,7 @@ def between_faces(mesh: Mesh, lower: Plane, upper: Plane, *, faces: np.ndarray |
         if len(cand) == 0:
             return cand
         # per face corner, with the same elementwise dot as the full path (identical tests)
-        corners = mesh.vertices[mesh.faces[cand]]  # (k, 3, 3)
+        corners = mesh.triangles.take(cand, axis=0)  # (k, 3, 3); take is much faster than [] here
         a = vertex_dots(corners, lower.normal) - float(lower.origin @ lower.normal)
         b = vertex_dots(corners, upper.normal) - float(upper.origin @ upper.normal)
     # min / max over the three corners as two elementwise ops (a reduction over a
@@ -63,8 +63,51 @@ def between_faces(mesh: Mesh, lower: Plane, upper: Plane, *, faces: np.ndarray |
     a1 = np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
     b0 = np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2])
     b1 = np.maximum(np.maximum(b[:, 0], b[:, 1]), b[:, 2])
-    ok = ((a1 >= -pad) & (b0 <= pad)) | ((a0 <= pad) & (b1 >= -pad))
+    # the upper plane follows the section's tie rule (a vertex is below it when its
+    # distance is < 0): a face lying in the upper plane (the underside of an arm)
+    # does not join the loops under it, a face the section crosses always counts
+    ok = ((a1 >= -pad) & (b0 < 0)) | ((a0 <= pad) & (b1 >= 0))
     return cand[ok]
+
+
+def band_faces(mesh: Mesh, plane: Plane, low: float, high: float, *, faces: np.ndarray | None = None) -> np.ndarray:
+    """Faces whose vertex range along ``plane``'s normal meets ``[low, high]``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    plane : Plane
+    low, high : float
+        Signed distances to ``plane``.
+    faces : (k,) int, optional
+        Candidate faces in any order (all when omitted), e.g. from
+        :meth:`~nuslice.geometry.index.FaceIndex.band`.
+
+    Returns
+    -------
+    (j,) int
+        Face ids (a subset of ``faces``, sorted when ``faces`` is omitted) with
+        ``max(d) >= low`` and ``min(d) <= high``, ``d`` the signed distances of
+        their vertices.
+    """
+    off = float(plane.origin @ plane.normal)
+    if faces is None:
+        cand = np.arange(mesh.n_faces)
+        d = (vertex_dots(mesh.vertices, plane.normal) - off)[mesh.faces]
+    else:
+        cand = np.asarray(faces, dtype=np.int64).reshape(-1)
+        if len(cand) == 0:
+            return cand
+        d = vertex_dots(mesh.triangles.take(cand, axis=0), plane.normal) - off
+    d0 = np.minimum(np.minimum(d[:, 0], d[:, 1]), d[:, 2])
+    d1 = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2])
+    return cand[(d1 >= low) & (d0 <= high)]
+
+
+#: Breadth-first rounds after which :func:`flood` hands over to connected components
+#: (a walk that deep is a long thin strip; labelling all allowed faces at once is
+#: then cheaper than many small rounds).
+FLOOD_MAX_ROUNDS = 256
 
 
 def flood(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
@@ -73,37 +116,75 @@ def flood(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     allowed : (k,) int
-        Face ids the walk may enter (unique).
+        Face ids the walk may enter, in any order.
     seeds : (s,) int
         Face ids to start from; seeds not in ``allowed`` are ignored.
 
     Returns
     -------
     (r,) int
-        Sorted face ids reached (a subset of ``allowed``).
+        Sorted face ids reached (a subset of ``allowed``, no repeats).
+
+    Notes
+    -----
+    A vectorised breadth-first walk from the seeds, with "allowed" and "visited"
+    kept as generation stamps in a per-thread scratch array of the mesh's face
+    index (no per-call O(m) allocation, no sort of ``allowed``): it only touches the
+    faces it reaches and their neighbours. Parts of ``allowed`` not connected to
+    the seeds cost nothing beyond the stamping. After ``FLOOD_MAX_ROUNDS`` rounds
+    it finishes with connected components over the allowed faces instead.
     """
-    allowed = np.asarray(allowed, dtype=np.int64)
+    allowed = np.asarray(allowed, dtype=np.int64).reshape(-1)
+    seeds = np.asarray(seeds, dtype=np.int64).reshape(-1)
     if len(allowed) == 0 or len(seeds) == 0:
         return np.zeros(0, np.int64)
-    allowed = np.unique(allowed)
+    index = mesh.face_index
+    st, g = index.stamps()  # st[f] == g: allowed, not visited; == g + 1: visited
+    st[allowed] = g
+    seeds = seeds[(seeds >= 0) & (seeds < mesh.n_faces)]
+    front = index.first_occurrences(seeds[st.take(seeds) == g])
+    st[front] = g + 1
+    parts = [front]
+    nbrs = mesh.face_neighbors
+    rounds = 0
+    while len(front):
+        if rounds >= FLOOD_MAX_ROUNDS:
+            return _flood_components(mesh, allowed, seeds)
+        nb = nbrs.take(front, axis=0).ravel()
+        nb = nb[nb >= 0]
+        nb = nb[st.take(nb) == g]
+        if len(nb) == 0:
+            break
+        front = index.first_occurrences(nb)
+        st[front] = g + 1
+        parts.append(front)
+        rounds += 1
+    out = np.concatenate(parts)
+    out.sort()
+    return out
+
+
+def _flood_components(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """:func:`flood` by connected components of the whole allowed set (for deep walks)."""
+    index = mesh.face_index
     k = len(allowed)
-    nb = mesh.face_neighbors[allowed]  # (k, 3)
-    pos = np.searchsorted(allowed, nb)
-    pos_c = np.minimum(pos, k - 1)
-    inside = (nb >= 0) & (allowed[pos_c] == nb)
-    rows = np.repeat(np.arange(k), 3)[inside.ravel()]
-    cols = pos_c.ravel()[inside.ravel()]
+    nb = mesh.face_neighbors.take(allowed, axis=0)  # (k, 3)
+    pos = index.local_positions(allowed, nb.ravel())
+    inside = pos >= 0
+    rows = np.repeat(np.arange(k), 3)[inside]
+    cols = pos[inside]
     g = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(k, k))
     _, lab = connected_components(g, directed=False)
-    seeds = np.unique(np.asarray(seeds, dtype=np.int64))
-    sp = np.searchsorted(allowed, seeds)
-    spc = np.minimum(sp, k - 1)
-    seeds_in = spc[allowed[spc] == seeds]
+    sp = index.local_positions(allowed, seeds)
+    seeds_in = sp[sp >= 0]
     if len(seeds_in) == 0:
         return np.zeros(0, np.int64)
     good = np.zeros(lab.max() + 1, bool)
     good[lab[seeds_in]] = True
-    return allowed[good[lab]]
+    out = np.sort(allowed[good[lab]])
+    if len(out) > 1 and not np.all(out[1:] != out[:-1]):
+        out = np.unique(out)  # ``allowed`` had repeats
+    return out
 
 
 def reachable_faces(mesh: Mesh, lower: Plane, upper: Plane, seeds: np.ndarray, *, faces: np.ndarray | None = None, pad: float = 0.0) -> np.ndarray:

@@ -38,7 +38,7 @@ from ..geometry.sampling import sample_loops
 from ..geometry.section import Section, section
 from ..limits import Window, correct
 from ..tolerances import CAP_RTOL, SECTION_EPS, THICKNESS_RTOL, WINDOW_RTOL
-from .connectivity import flood, reachable_faces
+from .connectivity import band_faces, flood, reachable_faces
 from .coverage import unreached_regions
 from .result import Layer, SliceResult
 
@@ -157,10 +157,11 @@ class _Cut:
 
 def _cut(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarray, pad: float) -> _Cut | None:
     """Section ``plane`` and keep the regions connected to ``seeds`` (None if nothing is kept)."""
-    sec = section(mesh, plane)
+    index = mesh.face_index  # spatial index: each query touches only the faces near the planes
+    sec = section(mesh, plane, faces=index.near_plane(plane))
     if sec.n_loops == 0:
         return None
-    reached = reachable_faces(mesh, previous, plane, seeds, pad=pad)
+    reached = reachable_faces(mesh, previous, plane, seeds, pad=pad, faces=index.between(previous, plane, pad=pad))
     if len(reached) == 0:
         return None
     touch = np.isin(sec.faces, reached)
@@ -178,6 +179,9 @@ def _cut(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarray, pad: floa
 
 
 def _centroid_on(plane: Plane, pts: np.ndarray) -> Plane:
+    """The same plane with its origin moved to the centroid of ``pts`` (kept when there are none)."""
+    if len(pts) == 0:
+        return plane
     c = pts.mean(axis=0)
     c = c - plane.normal * float((c - plane.origin) @ plane.normal)
     return Plane(c, plane.normal)
@@ -209,13 +213,9 @@ def slice_prepared(
     total_area = float(mesh.face_areas.sum())
     warnings: list[str] = []
 
+    # the footprint on the base plane (empty when the part only touches it at a point:
+    # the first layer then grows from the faces near the plate, see base_seeds)
     sec0 = section(mesh, base, bias=-eps)
-    if sec0.n_loops == 0:
-        raise ValueError(
-            "the base plane does not cut the part: move --base-origin onto the part "
-            f"(the part spans {float((mesh.vertices @ base.normal).min()):.3g} to "
-            f"{float((mesh.vertices @ base.normal).max()):.3g} mm along the base normal)"
-        )
     sec0, _, _ = orient_regions(sec0)
     covered = np.zeros(mesh.n_faces, bool)
     # faces wholly below the base plane are never sliced
@@ -469,10 +469,8 @@ def _cap(mesh: Mesh, prev: Plane, t: float, seeds: np.ndarray, pad: float, H: fl
 
 def _remainder(mesh: Mesh, prev: Plane, seeds: np.ndarray, reach: float, pad: float) -> np.ndarray:
     """Faces above ``prev`` within ``reach`` of it, connected to the seeds through such faces."""
-    d = mesh.vertices @ prev.normal - float(prev.origin @ prev.normal)
-    fd = d[mesh.faces]
-    ok = (fd.max(axis=1) >= -pad) & (fd.min(axis=1) <= reach)
-    return flood(mesh, np.flatnonzero(ok), seeds)
+    near = band_faces(mesh, prev, -pad, reach, faces=mesh.face_index.band(prev, -pad, reach))
+    return flood(mesh, near, seeds)
 
 
 def _summary(layers, unreached, mesh: Mesh, covered, elapsed, warnings, strategy) -> dict:

@@ -239,3 +239,15 @@ class SliceResult:
         from ..io.layers_file import save_layers
 
         save_layers(self, path)
+
+    def plot(self, **kw):
+        """Per-layer thickness range, tilt and iterations as a matplotlib Figure (:func:`nuslice.viz.plots.plot`)."""
+        from ..viz.plots import plot
+
+        return plot(self, **kw)
+
+    def to_html(self, path, **kw):
+        """Write the interactive 3-D view to ``path`` (:func:`nuslice.viz.view3d.write_html`); returns the path."""
+        from ..viz.view3d import write_html
+
+        return write_html(self, path, **kw)

@@ -29,20 +29,20 @@ plotly.js is embedded: the file opens offline and makes no network request.
 from __future__ import annotations
 
 import base64
-import hashlib
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._support import mesh_arrays, overhang_deg
+from ._support import mesh_arrays, support_summary
 
 __all__ = [
     "COLOUR_MODES",
     "layer_tilts",
     "trace_arrays",
     "find_mesh",
+    "default_title_name",
     "decimate",
     "figure",
     "to_html",
@@ -123,50 +123,43 @@ def trace_arrays(result) -> dict[str, np.ndarray]:
     }
 
 
-def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def find_mesh(result, mesh=None, *, layers_path=None) -> tuple[Any, str | None]:
     """The mesh to draw with ``result``, and a note for the view (or ``None``).
 
-    In order: ``mesh`` (a Mesh, a trimesh or a path; a path whose sha256 differs
-    from the layers file's ``input.sha256`` is still used, with a note), then
-    ``result.mesh``, then the layers file's ``input.file`` (tried as written and
-    beside ``layers_path``), used only if its sha256 matches ``input.sha256``.
-    Returns ``(None, note)`` when no mesh is available.
+    In order: ``mesh`` as an object (a Mesh or a trimesh), ``result.mesh``, then
+    :func:`nuslice.metrics.mesh_for_layers` with ``mesh`` as a path or
+    ``example:NAME`` (a sha256 differing from the layers file's ``input.sha256``
+    gives a note), else the layers file's ``input.file`` (tried beside
+    ``layers_path`` too; used only if its sha256 matches). When no mesh is
+    found, returns ``(None, note)`` saying why: the view then shows the layers alone.
     """
-    from ..io.mesh_io import load_mesh
+    from ..metrics import mesh_for_layers
 
-    want = (result.input or {}).get("sha256")
-    if mesh is not None:
-        if isinstance(mesh, (str, Path)):
-            p = Path(mesh)
-            m, _ = load_mesh(p, allow_open=True)
-            if want and _sha256_file(p) != want:
-                return m, f"note: {p.name} is not the mesh this layers file was sliced from (sha256 differs)"
-            return m, None
+    if mesh is not None and not isinstance(mesh, (str, Path)):
         return mesh, None
-    if getattr(result, "mesh", None) is not None:
+    if mesh is None and getattr(result, "mesh", None) is not None:
         return result.mesh, None
-    name = (result.input or {}).get("file")
-    if not name:
-        return None, "part mesh not available (sliced from an in-memory mesh): showing the layers alone; pass --mesh to add it"
-    cands = [Path(name)]
-    if layers_path is not None and not Path(name).is_absolute():
-        cands.append(Path(layers_path).parent / name)
-        cands.append(Path(layers_path).parent / Path(name).name)
-    for p in cands:
-        if p.is_file():
-            if want and _sha256_file(p) != want:
-                return None, f"part mesh {p.name} has changed since slicing (sha256 differs): showing the layers alone"
-            m, _ = load_mesh(p, allow_open=True)
-            return m, None
-    return None, f"part mesh {name} not found: showing the layers alone; pass --mesh to add it"
+    if mesh is not None:  # an explicit file: its errors are the caller's
+        return mesh_for_layers(result, layers_path, mesh=mesh)
+    try:
+        return mesh_for_layers(result, layers_path)
+    except ValueError as exc:
+        msg = str(exc).split("; give")[0]
+        return None, f"part mesh not shown: {msg}; showing the layers alone (pass --mesh PATH or --mesh example:NAME)"
+
+
+def default_title_name(result, layers_path=None) -> str:
+    """The part's name for titles: the input file's name, else the layers file's stem, else "part"."""
+    f = (result.input or {}).get("file")
+    if f:
+        return Path(str(f)).name
+    if layers_path is not None:
+        n = Path(layers_path).name
+        for suffix in (".layers.json", ".json"):
+            if n.endswith(suffix):
+                return n[: -len(suffix)]
+        return n
+    return "part"
 
 
 def decimate(vertices: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -310,12 +303,15 @@ def figure(
             )
         )
         mesh_idx = len(fig.data) - 1
+        need = None
         if n:
-            need = overhang_deg(result, mesh) > support_angle
+            try:
+                need, support_area = support_summary(result, mesh, support_angle)
+            except ValueError as exc:  # not the sliced mesh
+                note = (note + "; " if note else "") + f"no support facets: {exc}"
+        if need is not None:
             n_support = int(need.sum())
             sf = f[need]
-            t = v[sf]
-            support_area = float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum()) if len(sf) else 0.0
             used = np.unique(sf)
             remap = np.zeros(len(v), dtype=np.int64)
             remap[used] = np.arange(len(used))
@@ -387,11 +383,11 @@ def figure(
     )
 
     colour_buttons = []
-    for name, label in COLOUR_MODES.items():
-        vals, (a, b) = colours[name]
+    for mode, label in COLOUR_MODES.items():
+        vals, (a, b) = colours[mode]
         colour_buttons.append(
             dict(
-                label=name,
+                label=mode,
                 method="restyle",
                 args=[
                     {
@@ -461,7 +457,7 @@ def figure(
     s = result.summary or {}
     if title is None:
         if name is None:
-            name = Path(str(result.input.get("file"))).name if (result.input or {}).get("file") else "part"
+            name = default_title_name(result)
         title = f"{name}: {n} layers"
         if n:
             title += f", thickness {float(np.nanmin(arr['thickness'])):.3f} .. {float(np.nanmax(arr['thickness'])):.3f} mm"
@@ -523,11 +519,10 @@ POST_SCRIPT = r"""
   var last = cfg.ends.length - 1;
   var state = {ready: true, ms: Math.round(performance.now()), upto: last, layers: cfg.ends.length, points: zfull.length,
                shown: zfull.length, colour: cfg.colours[0], support: false};
-  var el = document.getElementById('nuslice-status');
-  if (!el) {
-    el = document.createElement('pre'); el.id = 'nuslice-status'; el.style.display = 'none';
-    document.body.appendChild(el);
-  }
+  var el = document.createElement('pre');
+  el.id = document.getElementById('nuslice-status') ? 'nuslice-status-{plot_id}' : 'nuslice-status';
+  el.style.display = 'none';
+  gd.parentNode.appendChild(el);
   function report() { el.textContent = JSON.stringify(state); }
   function showUpTo(k) {
     if (!(k >= 0)) { k = last; }
@@ -562,7 +557,8 @@ POST_SCRIPT = r"""
     else if (cfg.support !== null && cfg.support !== undefined) { state.support = !state.support; }
     report();
   });
-  window.nusliceView = {showUpTo: showUpTo, colourBy: colourBy, showSupport: showSupport, state: state};
+  window.nusliceViews = window.nusliceViews || {};
+  window.nusliceViews['{plot_id}'] = window.nusliceView = {showUpTo: showUpTo, colourBy: colourBy, showSupport: showSupport, state: state};
   var p = Promise.resolve();
   var h = {};
   (window.location.hash || '').replace(/^#/, '').split('&').forEach(function (kv) {

@@ -1,0 +1,219 @@
+"""``nuslice compare`` and ``nuslice sweep``: strategies side by side, and the influence of the limits.
+
+The work is in :mod:`nuslice.metrics` (:func:`~nuslice.metrics.compare`,
+:func:`~nuslice.metrics.sweep`); this module parses arguments and prints rows
+as a table, CSV, JSON or Markdown.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+__all__ = ["register", "emit_rows", "COMPARE_COLUMNS", "SWEEP_COLUMNS"]
+
+FORMATS = ("table", "csv", "json", "md")
+
+#: (key, header, format) of the columns printed by ``compare`` (json prints every key)
+COMPARE_COLUMNS = (
+    ("strategy", "strategy", "{}"),
+    ("layers", "layers", "{}"),
+    ("iterations_max", "max it.", "{}"),
+    ("support_area_mm2", "support mm²", "{:.0f}"),
+    ("support_area_fraction", "support %", "{:.2%}"),
+    ("max_overhang_deg", "max overhang °", "{:.1f}"),
+    ("cusp_mean", "cusp mean", "{:.3f}"),
+    ("cusp_p95", "cusp p95", "{:.3f}"),
+    ("unsliced_area_mm2", "unsliced mm²", "{:.0f}"),
+    ("time_s", "time s", "{:.2f}"),
+)
+
+SWEEP_COLUMNS = (
+    ("window", "window", "{}"),
+    ("layers", "layers", "{}"),
+    ("iterations_max", "max it.", "{}"),
+    ("iterations_mean", "mean it.", "{:.2f}"),
+    ("tilt_max_deg", "max tilt °", "{:.1f}"),
+    ("support_area_mm2", "support mm²", "{:.0f}"),
+    ("max_overhang_deg", "max overhang °", "{:.1f}"),
+    ("cusp_mean", "cusp mean", "{:.3f}"),
+    ("cusp_p95", "cusp p95", "{:.3f}"),
+    ("unsliced_area_mm2", "unsliced mm²", "{:.0f}"),
+    ("time_s", "time s", "{:.2f}"),
+)
+
+
+def _cell(v, fmt: str) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    try:
+        return fmt.format(v)
+    except (ValueError, TypeError):
+        return str(v)
+
+
+def emit_rows(rows: list[dict], columns, fmt: str, *, title: str | None = None, out=None) -> None:
+    """Print ``rows`` (dicts) as ``table`` (rich), ``csv``, ``json`` (every key) or ``md``."""
+    out = out or sys.stdout
+    if fmt == "json":
+        out.write(json.dumps(rows, indent=2, allow_nan=False) + "\n")
+        return
+    if fmt == "csv":
+        keys = [k for k, _, _ in columns] + sorted({k for r in rows for k in r} - {k for k, _, _ in columns})
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore", lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
+        out.write(buf.getvalue())
+        return
+    if fmt == "md":
+        if title:
+            out.write(f"**{title}**\n\n")
+        out.write("| " + " | ".join(h for _, h, _ in columns) + " |\n")
+        out.write("|" + "|".join("---" if i == 0 else "---:" for i in range(len(columns))) + "|\n")
+        for r in rows:
+            out.write("| " + " | ".join(_cell(r.get(k), f) for k, _, f in columns) + " |\n")
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=title)
+    for i, (_, h, _) in enumerate(columns):
+        t.add_column(h, justify="left" if i == 0 else "right")
+    for r in rows:
+        t.add_row(*(_cell(r.get(k), f) for k, _, f in columns))
+    Console(file=out, width=200).print(t)
+
+
+def _base_kw(args) -> dict:
+    kw = {"base_normal": args.base_normal, "base_origin": args.base_origin}
+    if args.sampling_distance is not None:
+        kw["sampling_distance"] = args.sampling_distance
+    return kw
+
+
+def _options(args) -> dict:
+    return {"adaptive": {"cusp": args.cusp}} if args.cusp is not None else {}
+
+
+def _threshold(text: str) -> float:
+    import argparse
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an angle in degrees, got {text!r}") from None
+    if not (0.0 <= v <= 90.0):
+        raise argparse.ArgumentTypeError(f"the threshold is an angle between 0 and 90 degrees, got {text!r}")
+    return v
+
+
+def _common(p) -> None:
+    from .main import add_base
+
+    add_base(p)
+    p.add_argument("--format", choices=FORMATS, default="table", help="output format (default table)")
+    p.add_argument("--threshold", type=_threshold, default=45.0, metavar="DEG", help="overhang needing support (default 45)")
+    p.add_argument("--cusp", type=float, default=None, metavar="MM", help="cusp bound of the adaptive strategy (default half the layer height)")
+
+
+def register(subparsers) -> None:
+    """Add the ``compare`` and ``sweep`` sub-commands.
+
+    Also imports every module of :mod:`nuslice.strategies`, so that ``nuslice
+    slice --strategy NAME`` finds the strategies registered in their own files.
+    """
+    from ..metrics import strategy_names
+    from .main import add_limits, positive
+
+    strategy_names()
+
+    p = subparsers.add_parser("compare", help="slice a part with every strategy and compare the quality metrics")
+    p.add_argument("input", help="mesh file, or example:bent_pipe / example:collector")
+    add_limits(p, required=False)
+    _common(p)
+    p.add_argument("--strategies", default=None, metavar="A,B", help="strategies to run (default: all)")
+    p.add_argument("--out", default=None, metavar="DIR", help="also write each strategy's layers file into DIR")
+    p.epilog = "Limits default to --layer-height 2 and [0.5, 1.5] x the layer height."
+    p.set_defaults(func=cmd_compare)
+
+    p = subparsers.add_parser("sweep", help="slice a part under several thickness windows (the paper's Figure 11)")
+    p.add_argument("input", help="mesh file, or example:bent_pipe / example:collector")
+    p.add_argument("--limits", required=True, metavar="A:B,...", help="windows MIN:MAX, comma separated, e.g. 1:3,1.4:3,1.8:2.2")
+    p.add_argument("--layer-height", "-H", type=positive, default=2.0, help="nominal layer height (default 2)")
+    p.add_argument("--strategy", default="gauss-fit", help="strategy (default gauss-fit)")
+    p.add_argument("--jobs", "-j", type=int, default=None, metavar="N", help="worker processes (default: CPUs)")
+    p.add_argument("--plot", default=None, metavar="PNG", help="also plot layers and mean cusp against the window")
+    _common(p)
+    p.set_defaults(func=cmd_sweep)
+
+
+def _stem(spec: str) -> str:
+    return spec.split(":", 1)[1] if spec.startswith("example:") else Path(spec).stem
+
+
+def cmd_compare(args) -> int:
+    from ..metrics import compare, load_part
+
+    names = args.strategies.split(",") if args.strategies else None
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"--out is not a folder: {out_dir}")
+    part = load_part(args.input, allow_open=args.allow_open)
+    runs = compare(
+        part,
+        names,
+        layer_height=args.layer_height,
+        min_thickness=args.min_thickness,
+        max_thickness=args.max_thickness,
+        threshold_deg=args.threshold,
+        options=_options(args),
+        **_base_kw(args),
+    )
+    rows = []
+    for result, pm in runs:
+        row = pm.to_dict()
+        row.update({k: result.params[k] for k in ("layer_height", "min_thickness", "max_thickness")})
+        if out_dir is not None:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            path = out_dir / f"{_stem(args.input)}.{pm.strategy}.layers.json"
+            result.save(path)
+            row["layers_file"] = str(path)
+        rows.append(row)
+    p = runs[0][0].params
+    title = f"{args.input}: H={p['layer_height']:g} mm, [{p['min_thickness']:g}, {p['max_thickness']:g}] mm, support above {args.threshold:g}°"
+    emit_rows(rows, COMPARE_COLUMNS, args.format, title=title)
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from ..metrics import parse_windows, plot_sweep, sweep
+
+    windows = parse_windows(args.limits)
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs must be a positive integer, got {args.jobs}")
+    if args.plot and not Path(args.plot).resolve().parent.is_dir():
+        raise ValueError(f"folder of --plot does not exist: {Path(args.plot).parent}")
+    rows = sweep(
+        args.input,
+        windows,
+        layer_height=args.layer_height,
+        strategy=args.strategy,
+        threshold_deg=args.threshold,
+        jobs=args.jobs,
+        options=_options(args).get(args.strategy),
+        allow_open=args.allow_open,
+        **_base_kw(args),
+    )
+    for r in rows:
+        r["window"] = f"[{r['min_thickness']:g}, {r['max_thickness']:g}]"
+    title = f"{args.input}: {args.strategy}, H={args.layer_height:g} mm"
+    emit_rows(rows, SWEEP_COLUMNS, args.format, title=title)
+    if args.plot:
+        plot_sweep(rows, args.plot, title=title)
+    return 0

@@ -1,0 +1,64 @@
+"""``nuslice view LAYERS.json [-o view.html] [--open] [--mesh PATH]``: the interactive 3-D view."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+__all__ = ["register", "cmd_view", "default_view_path"]
+
+
+def default_view_path(layers_path) -> Path:
+    """``part.layers.json`` -> ``part.view.html`` (beside it); ``x.json`` -> ``x.view.html``."""
+    p = Path(layers_path)
+    name = p.name
+    for suffix in (".layers.json", ".json"):
+        if name.endswith(suffix):
+            name = name[: -len(suffix)]
+            break
+    return p.with_name(f"{name}.view.html")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "view",
+        help="write an interactive 3-D view of a layers file (one offline HTML file)",
+        description=(
+            "Write one self-contained HTML file (no network needed) showing the part and every "
+            "layer's loops, coloured by local thickness, with a slider for the layers shown, "
+            "buttons to colour by tilt or iterations, and the facets needing support."
+        ),
+    )
+    p.add_argument("layers", help="layers file (JSON) written by 'nuslice slice'")
+    p.add_argument("-o", "--output", default=None, help="HTML file to write (default: LAYERS with .view.html)")
+    p.add_argument("--mesh", default=None, metavar="PATH", help="the part's mesh, or example:NAME (default: the layers file's input file, if unchanged)")
+    p.add_argument("--open", action="store_true", help="open the view in the web browser")
+    p.add_argument("--support-angle", type=float, default=45.0, metavar="DEG", help="overhang above which facets need support (default 45)")
+    p.set_defaults(func=cmd_view)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    import sys
+
+    from ..api import load_layers
+    from ..viz.view3d import default_title_name, find_mesh, write_html
+    from .main import CliError
+
+    out = Path(args.output) if args.output else default_view_path(args.layers)
+    if str(out.parent) and not out.parent.exists():
+        raise CliError(f"output folder does not exist: {out.parent}")
+    if args.mesh is not None and not str(args.mesh).startswith("example:") and not Path(args.mesh).is_file():
+        raise CliError(f"mesh file not found: {args.mesh}")
+    if not (0.0 < args.support_angle < 90.0):
+        raise CliError(f"--support-angle must be between 0 and 90 degrees, got {args.support_angle:g}")
+    result = load_layers(args.layers)
+    mesh, note = find_mesh(result, args.mesh, layers_path=args.layers)
+    if note and not args.quiet:
+        print(f"nuslice: {note}", file=sys.stderr)
+    write_html(result, out, mesh=mesh, note=note, name=default_title_name(result, args.layers), support_angle=args.support_angle)
+    print(f"view: {out}")
+    if args.open:
+        import webbrowser
+
+        webbrowser.open(out.resolve().as_uri())
+    return 0

@@ -1,0 +1,218 @@
+"""Studies over strategies and thickness windows (``nuslice compare``, ``nuslice sweep``).
+
+:func:`compare` slices one part with several strategies under the same limits;
+:func:`sweep` slices it under several windows, in parallel worker processes that
+each load the part once.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import pkgutil
+from concurrent.futures import ProcessPoolExecutor
+from typing import Iterable, Sequence
+
+from .core import part_metrics
+from .inputs import load_part
+
+__all__ = ["compare", "parse_windows", "strategy_names", "sweep"]
+
+
+def strategy_names() -> list[str]:
+    """All registered strategies, after importing every module of :mod:`nuslice.strategies`.
+
+    The baselines first, in the order of algorithm.md section 5 (``uniform``,
+    ``adaptive``, ``crown``), then the paper's ``gauss-fit``, then any others in
+    alphabetical order.
+    """
+    from .. import strategies
+
+    for m in pkgutil.iter_modules(strategies.__path__):
+        if not m.name.startswith("_"):
+            importlib.import_module(f"{strategies.__name__}.{m.name}")
+    order = ("uniform", "adaptive", "crown", "gauss-fit")
+    return sorted(strategies.STRATEGIES, key=lambda n: (order.index(n) if n in order else len(order), n))
+
+
+def _check_names(names: Iterable[str]) -> list[str]:
+    known = strategy_names()
+    out = []
+    for n in names:
+        n = n.strip()
+        if not n:
+            continue
+        if n not in known:
+            raise ValueError(f"unknown strategy {n!r}; choose from {', '.join(known)}")
+        out.append(n)
+    if not out:
+        raise ValueError("no strategy given")
+    return out
+
+
+def _limits(layer_height, min_thickness, max_thickness) -> tuple[float, float, float]:
+    h = 2.0 if layer_height is None else float(layer_height)
+    a = 0.5 * h if min_thickness is None else float(min_thickness)
+    b = 1.5 * h if max_thickness is None else float(max_thickness)
+    return h, a, b
+
+
+def _run(mesh, info, name, *, h, a, b, threshold_deg, options=None, **base):
+    from ..slicing.engine import make_params
+    from ..strategies import get_strategy
+
+    params = make_params(mesh, layer_height=h, min_thickness=a, max_thickness=b, **base)
+    result = get_strategy(name)(mesh, params, input_info=info, **(options or {}))
+    return result, part_metrics(result, mesh, threshold_deg=threshold_deg)
+
+
+def compare(
+    part,
+    strategies: Sequence[str] | None = None,
+    *,
+    layer_height: float | None = None,
+    min_thickness: float | None = None,
+    max_thickness: float | None = None,
+    threshold_deg: float = 45.0,
+    options: dict[str, dict] | None = None,
+    allow_open: bool = False,
+    **base,
+):
+    """Slice one part with several strategies under the same limits.
+
+    Parameters
+    ----------
+    part : str, Path or (Mesh, dict)
+        A mesh file, ``"example:NAME"``, or a ``(mesh, input_info)`` pair as
+        returned by :func:`nuslice.metrics.inputs.load_part`.
+    strategies : sequence of str, optional
+        Default: every registered strategy.
+    layer_height, min_thickness, max_thickness : float, optional
+        Default 2 mm and ``[0.5, 1.5] * layer_height``.
+    threshold_deg : float
+        Overhang above which a facet needs support.
+    options : dict, optional
+        Per-strategy options, e.g. ``{"adaptive": {"cusp": 0.3}}``.
+    allow_open : bool
+    **base
+        ``base_origin``, ``base_normal``, ``sampling_distance``, ``max_iterations``.
+
+    Returns
+    -------
+    list of (SliceResult, PartMetrics)
+        One per strategy, in the order given.
+    """
+    mesh, info = part if isinstance(part, tuple) else load_part(part, allow_open=allow_open)
+    names = _check_names(strategies or strategy_names())
+    h, a, b = _limits(layer_height, min_thickness, max_thickness)
+    from ..slicing.engine import make_params
+
+    make_params(mesh, layer_height=h, min_thickness=a, max_thickness=b, **base)  # fail before any slicing
+    options = options or {}
+    return [
+        _run(mesh, info, n, h=h, a=a, b=b, threshold_deg=threshold_deg, options=options.get(n), **base) for n in names
+    ]
+
+
+def parse_windows(text: str) -> list[tuple[float, float]]:
+    """Parse ``"1:3,1.4:3,1.8:2.2"`` into ``[(1, 3), (1.4, 3), (1.8, 2.2)]``.
+
+    Raises
+    ------
+    ValueError
+        Malformed text, non-positive numbers, or ``min > max``.
+    """
+    out = []
+    for part in str(text).replace(" ", "").split(","):
+        if not part:
+            continue
+        bits = part.split(":")
+        try:
+            a, b = (float(x) for x in bits)
+        except ValueError:
+            raise ValueError(f"a window is MIN:MAX (e.g. 1:3), got {part!r}") from None
+        if not (math.isfinite(a) and math.isfinite(b) and 0 < a <= b):
+            raise ValueError(f"a window needs 0 < MIN <= MAX, got {part!r}")
+        out.append((a, b))
+    if not out:
+        raise ValueError("no thickness window given (e.g. --limits 1:3,1.4:3)")
+    return out
+
+
+# ------------------------------------------------------------------ sweep workers
+_PART = None
+
+
+def _init_worker(spec, allow_open):
+    global _PART
+    strategy_names()
+    _PART = load_part(spec, allow_open=allow_open)
+
+
+def _sweep_one(window, h, strategy, threshold_deg, options, base):
+    mesh, info = _PART
+    a, b = window
+    _, pm = _run(mesh, info, strategy, h=h, a=a, b=b, threshold_deg=threshold_deg, options=options, **base)
+    return {"min_thickness": a, "max_thickness": b, "layer_height": h, **pm.to_dict()}
+
+
+def sweep(
+    spec,
+    windows: Sequence[tuple[float, float]],
+    *,
+    layer_height: float = 2.0,
+    strategy: str = "gauss-fit",
+    threshold_deg: float = 45.0,
+    jobs: int | None = None,
+    options: dict | None = None,
+    allow_open: bool = False,
+    **base,
+) -> list[dict]:
+    """The influence of the thickness window (Lettori et al., Figure 11).
+
+    Parameters
+    ----------
+    spec : str or Path
+        Mesh file or ``"example:NAME"``; each worker process loads it once.
+    windows : sequence of (float, float)
+        ``(min_thickness, max_thickness)`` pairs, each containing ``layer_height``.
+    layer_height : float
+    strategy : str
+    threshold_deg : float
+    jobs : int, optional
+        Worker processes (default: the number of CPUs, at most one per window).
+        ``1`` runs in this process.
+    options : dict, optional
+        Options of the strategy.
+    allow_open : bool
+    **base
+        ``base_origin``, ``base_normal``, ``sampling_distance``, ``max_iterations``.
+
+    Returns
+    -------
+    list of dict
+        One row per window, in the given order: ``min_thickness``,
+        ``max_thickness``, ``layer_height`` and the :class:`PartMetrics` fields.
+    """
+    from ..slicing.engine import make_params
+
+    _check_names([strategy])
+    mesh, info = load_part(spec, allow_open=allow_open)
+    for a, b in windows:  # every window is checked before any worker starts
+        make_params(mesh, layer_height=layer_height, min_thickness=a, max_thickness=b, **base)
+    n = len(windows)
+    jobs = min(n, os.cpu_count() or 1) if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"jobs must be a positive integer, got {jobs}")
+    args = (layer_height, strategy, threshold_deg, options, base)
+    if jobs == 1:
+        global _PART
+        saved, _PART = _PART, (mesh, info)
+        try:
+            return [_sweep_one(w, *args) for w in windows]
+        finally:
+            _PART = saved
+    with ProcessPoolExecutor(max_workers=min(jobs, n), initializer=_init_worker, initargs=(str(spec), allow_open)) as ex:
+        futs = [ex.submit(_sweep_one, w, *args) for w in windows]
+        return [f.result() for f in futs]

@@ -1,0 +1,158 @@
+"""Culling by the spatial face index must not change any result.
+
+A section computed from the index's candidate faces must be identical (same points,
+offsets, faces, edges, closed flags) to the section of the whole mesh, and so must
+the wedge (``between_faces``), band and flood queries. The mesh topology built from
+packed edge keys must equal the reference built with ``np.unique(axis=0)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from nuslice import examples
+from nuslice.geometry import Mesh, Plane, section
+from nuslice.geometry.index import FaceIndex, morton_codes
+from nuslice.slicing.connectivity import band_faces, between_faces, flood
+
+
+def _grid_box() -> Mesh:
+    """A subdivided box with integer-like coordinates: planes through vertices and edges are easy to hit."""
+    tm = trimesh.creation.box(extents=(8.0, 6.0, 4.0))
+    tm = tm.subdivide().subdivide()
+    return Mesh.from_trimesh(tm)
+
+
+@pytest.fixture(scope="module")
+def meshes() -> dict[str, Mesh]:
+    return {
+        "pipe": Mesh.from_trimesh(examples.bent_pipe(path_segments=60, sides=24)),
+        "collector": Mesh.from_trimesh(examples.collector()),
+        "box": _grid_box(),
+        "sphere": Mesh.from_trimesh(trimesh.creation.icosphere(subdivisions=3, radius=5.0)),
+    }
+
+
+def _assert_same(a, b) -> None:
+    assert np.array_equal(a.offsets, b.offsets)
+    assert np.array_equal(a.points, b.points)
+    assert np.array_equal(a.faces, b.faces)
+    assert np.array_equal(a.edges, b.edges)
+    assert np.array_equal(a.closed, b.closed)
+
+
+def _plane(mesh: Mesh, data) -> Plane:
+    """A random plane through the part: through a vertex (ties) or a random point, axis-aligned or not."""
+    lo, hi = mesh.bounds
+    if data.draw(st.booleans(), label="through a vertex"):
+        origin = mesh.vertices[data.draw(st.integers(0, len(mesh.vertices) - 1), label="vertex")]
+    else:
+        t = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3), label="t"))
+        origin = lo + t * (hi - lo)
+    if data.draw(st.booleans(), label="axis normal"):
+        normal = np.zeros(3)
+        normal[data.draw(st.integers(0, 2), label="axis")] = data.draw(st.sampled_from([-1.0, 1.0]), label="sign")
+    else:
+        v = np.array(data.draw(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3), label="n"))
+        if np.linalg.norm(v) < 1e-3:
+            v = np.array([0.0, 0.0, 1.0])
+        normal = v
+    return Plane(origin, normal)
+
+
+NAMES = ["pipe", "collector", "box", "sphere"]
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@SETTINGS
+@given(data=st.data(), name=st.sampled_from(NAMES), bias=st.sampled_from([0.0, 1e-9, -1e-9, 0.05]))
+def test_culled_section_is_identical(meshes, data, name, bias):
+    m = meshes[name]
+    p = _plane(m, data)
+    full = section(m, p, bias=bias)
+    cand = m.face_index.near_plane(p, bias=bias)
+    culled = section(m, p, faces=cand, bias=bias)
+    _assert_same(full, culled)
+    # the candidate order does not matter either
+    rng = np.random.default_rng(len(cand))
+    _assert_same(full, section(m, p, faces=rng.permutation(cand), bias=bias))
+    # and a candidate set is a real cull on a large enough mesh only; it must hold every crossed face
+    assert np.isin(full.faces[full.faces >= 0], cand).all()
+
+
+@SETTINGS
+@given(data=st.data(), name=st.sampled_from(NAMES), pad=st.sampled_from([0.0, 1e-9, 0.1]))
+def test_culled_wedge_band_and_flood_are_identical(meshes, data, name, pad):
+    m = meshes[name]
+    lower = _plane(m, data)
+    upper = _plane(m, data)
+    full = between_faces(m, lower, upper, pad=pad)
+    culled = between_faces(m, lower, upper, faces=m.face_index.between(lower, upper, pad=pad), pad=pad)
+    assert np.array_equal(np.sort(culled), full)
+    lo, hi = sorted(data.draw(st.lists(st.floats(-5.0, 5.0), min_size=2, max_size=2), label="band"))
+    bf = band_faces(m, lower, lo, hi)
+    bc = band_faces(m, lower, lo, hi, faces=m.face_index.band(lower, lo, hi))
+    assert np.array_equal(np.sort(bc), bf)
+    if len(full):
+        seeds = full[:: max(1, len(full) // 3)]
+        ref = flood(m, full, seeds)
+        got = flood(m, np.random.default_rng(1).permutation(culled), seeds)
+        assert np.array_equal(ref, got)
+        assert np.all(np.diff(got) > 0)
+
+
+def _reference_topology(v, f):
+    """The original construction: np.unique on sorted pairs, stable argsort for neighbours."""
+    he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
+    edges, inverse = np.unique(np.sort(he, axis=1), axis=0, return_inverse=True)
+    fe = inverse.reshape(-1)
+    m = len(f)
+    face_of = np.repeat(np.arange(m), 3)
+    order = np.argsort(fe, kind="stable")
+    fe_s = fe[order]
+    start = np.searchsorted(fe_s, fe_s, side="left")
+    end = np.searchsorted(fe_s, fe_s, side="right")
+    pos = np.arange(len(fe_s))
+    other = np.where(pos == start, np.minimum(start + 1, end - 1), start)
+    nb_sorted = np.where(end - start >= 2, face_of[order][other], -1)
+    nb = np.empty_like(nb_sorted)
+    nb[order] = nb_sorted
+    return edges, fe.reshape(m, 3), nb.reshape(m, 3)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), nv=st.integers(3, 40), nf=st.integers(1, 150))
+def test_packed_edge_keys_match_unique(seed, nv, nf):
+    rng = np.random.default_rng(seed)
+    v = rng.random((nv, 3))
+    f = rng.integers(0, nv, (nf, 3))  # non-manifold, repeated and degenerate faces included
+    m = Mesh(v, f, closed=False)
+    edges, fe, nb = _reference_topology(m.vertices, m.faces)
+    assert np.array_equal(m.edges, edges)
+    assert np.array_equal(m.face_edges, fe)
+    assert np.array_equal(m.face_neighbors, nb)
+
+
+def test_index_bounds_hold_every_vertex(meshes):
+    for m in meshes.values():
+        ix = FaceIndex(m.vertices, m.faces, block_size=8)
+        bf = ix.block_faces
+        assert np.array_equal(np.sort(bf[bf >= 0]), np.arange(m.n_faces))
+        for b in range(ix.n_blocks):
+            fs = bf[b][bf[b] >= 0]
+            pts = m.vertices[m.faces[fs]].reshape(-1, 3)
+            assert np.all(np.linalg.norm(pts - ix.center[b], axis=1) <= ix.radius[b] + 1e-12)
+            assert np.all(np.abs(pts - ix.center[b]) <= ix.half[b] + 1e-12)
+
+
+def test_empty_and_tiny_meshes():
+    tiny = Mesh(np.eye(3), np.array([[0, 1, 2]]))
+    p = Plane([0.5, 0, 0], [1, 0, 0])
+    _assert_same(section(tiny, p), section(tiny, p, faces=tiny.face_index.near_plane(p)))
+    empty = FaceIndex(np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+    assert len(empty.near_plane(p)) == 0 and len(empty.between(p, p)) == 0
+    assert morton_codes(np.zeros((0, 3)), np.zeros(3), np.ones(3)).shape == (0,)

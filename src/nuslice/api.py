@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Callable
 
@@ -26,7 +25,7 @@ def as_mesh(mesh_or_path, *, allow_open: bool = False) -> tuple[Mesh, dict]:
             raise ValueError("the mesh is not closed; pass allow_open=True to slice it as an open surface")
     else:
         m = prepare_mesh(mesh_or_path, allow_open=allow_open)
-    h = hashlib.sha256(m.vertices.tobytes() + m.faces.tobytes()).hexdigest()
+    h = m.content_sha256  # cached on the frozen mesh: re-slicing a loaded mesh does not re-hash it
     return m, {"file": None, "sha256": h, "faces": m.n_faces}
 
 
@@ -44,6 +43,7 @@ def slice_mesh(
     strategy: str = "gauss-fit",
     progress: Callable[[float, int], None] | None = None,
     input_info: dict | None = None,
+    strategy_options: dict | None = None,
 ) -> SliceResult:
     """Slice a solid with non-parallel planes whose thickness stays in a window.
 
@@ -71,12 +71,16 @@ def slice_mesh(
         Most plane corrections per layer before falling back to the previous
         direction.
     strategy : str
-        ``"gauss-fit"`` (the paper's method).
+        ``"gauss-fit"`` (the paper's method, default), ``"uniform"`` (parallel
+        planes), ``"adaptive"`` (parallel planes, cusp-height rule) or ``"crown"``
+        (Zhang and Liou 2004); see :mod:`nuslice.strategies`.
     progress : callable, optional
         Called as ``progress(fraction, layers)`` after each layer, ``fraction``
         being the share of the surface area the layers have reached (0 to 1).
     input_info : dict, optional
         Overrides the ``input`` record of the layers file (``file``, ``sha256``).
+    strategy_options : dict, optional
+        Keyword options of the strategy (``{"cusp": 0.3}`` for ``"adaptive"``).
 
     Returns
     -------
@@ -114,4 +118,4 @@ def slice_mesh(
     )
     if input_info is not None:
         info = {**info, **input_info}
-    return run(mesh, params, input_info=info, progress=progress)
+    return run(mesh, params, input_info=info, progress=progress, **(strategy_options or {}))

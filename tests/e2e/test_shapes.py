@@ -106,10 +106,11 @@ def test_bent_tube_is_followed_past_horizontal(window):
 
 
 def test_bent_tube_uniform_leaves_the_overhang():
-    # uniform planes cannot follow the bend past horizontal: the downward part is
-    # cut by the planes but the part is not an issue of coverage, just of overhang
+    # uniform planes cannot follow the bend past horizontal: the part of the tube
+    # that turns down hangs below the planes and is reported, not silently dropped
     r = sliced("bent_tube_120", "uniform")
     assert np.allclose(r.normals, [0, 0, 1], atol=1e-12)
+    assert r.unreached and r.summary["covered_fraction"] < 1.0
 
 
 @pytest.mark.parametrize("window", ["w1-3", "w1.4-3"])

@@ -36,7 +36,7 @@ CLOSED = [
     "branches_16_closed_mid_res.stl",
 ]
 OPEN = ["connection3legs_open_low_res.stl", "wavy_vase_open_low_res.stl"]
-SLOW = {"branches_16_closed_mid_res.stl"}  # 50k faces
+SLOW: set[str] = set()  # none takes > 10 s (branches_16, 50k faces, ~4-6 s per window)
 
 
 def _path(name: str) -> Path:

@@ -78,7 +78,8 @@ def page_requests(netlog: Path) -> list[str]:
     return out
 
 
-def coloured(img: np.ndarray) -> np.ndarray:
+def coloured(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(saturated-pixel mask, hue) of an RGB image."""
     from matplotlib.colors import rgb_to_hsv
 
     hsv = rgb_to_hsv(np.clip(img, 0, 1))

@@ -30,7 +30,7 @@ def test_mesh_rejects_bad_arrays():
         Mesh(np.zeros((3, 3)), np.array([[0, 1, 5]]))
 
 
-@pytest.mark.parametrize("ext", ["stl", "obj", "ply", "glb", "off"])
+@pytest.mark.parametrize("ext", ["stl", "obj", "ply", "3mf", "glb", "off"])
 def test_round_trip_formats(tmp_path, ext):
     tm = trimesh.creation.icosphere(subdivisions=2, radius=10)
     p = tmp_path / f"part.{ext}"

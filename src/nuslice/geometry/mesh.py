@@ -86,6 +86,20 @@ class Mesh:
         """float: diagonal of the bounding box, the length tolerances are relative to."""
         return float(max(np.linalg.norm(self.bounds[1] - self.bounds[0]), 1e-12))
 
+    @cached_property
+    def content_sha256(self) -> str:
+        """str: hex SHA-256 of the vertex bytes followed by the face bytes (computed once).
+
+        Equal to ``hashlib.sha256(vertices.tobytes() + faces.tobytes()).hexdigest()``
+        without building the concatenated copy.
+        """
+        import hashlib
+
+        h = hashlib.sha256()
+        h.update(memoryview(self.vertices).cast("B"))
+        h.update(memoryview(self.faces).cast("B"))
+        return h.hexdigest()
+
     # ------------------------------------------------------------------ faces
     @cached_property
     def triangles(self) -> np.ndarray:

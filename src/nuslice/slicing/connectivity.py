@@ -11,6 +11,10 @@ the same section region).
 
 from __future__ import annotations
 
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -18,8 +22,9 @@ from scipy.sparse.csgraph import connected_components
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane
+from ..geometry.section import Section, section
 
-__all__ = ["band_faces", "between_faces", "flood", "reachable_faces"]
+__all__ = ["band_faces", "between_faces", "flood", "reachable_faces", "section_and_reach"]
 
 
 def between_faces(mesh: Mesh, lower: Plane, upper: Plane, *, faces: np.ndarray | None = None, pad: float = 0.0) -> np.ndarray:
@@ -190,3 +195,62 @@ def _flood_components(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.
 def reachable_faces(mesh: Mesh, lower: Plane, upper: Plane, seeds: np.ndarray, *, faces: np.ndarray | None = None, pad: float = 0.0) -> np.ndarray:
     """Faces between ``lower`` and ``upper`` connected to the ``seeds`` (the previous loops' faces)."""
     return flood(mesh, between_faces(mesh, lower, upper, faces=faces, pad=pad), seeds)
+
+
+#: Meshes with at least this many faces compute a trial plane's section and its
+#: wedge walk on two threads (numpy releases the GIL in the large array
+#: operations); below it the hand-over costs more than it saves. The environment
+#: variable ``NUSLICE_THREADS=0`` turns the second thread off.
+PARALLEL_MIN_FACES = 200_000
+
+_pool: ThreadPoolExecutor | None = None
+_pool_lock = threading.Lock()
+
+
+def _executor() -> ThreadPoolExecutor | None:
+    global _pool
+    if os.environ.get("NUSLICE_THREADS", "") == "0":
+        return None
+    if _pool is None:
+        with _pool_lock:
+            if _pool is None:
+                _pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nuslice-section")
+    return _pool
+
+
+def section_and_reach(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarray, *, pad: float = 0.0) -> tuple[Section, np.ndarray]:
+    """The section of a trial plane and the faces its layer reaches, from the spatial index.
+
+    Equal to ``section(mesh, plane)`` and ``reachable_faces(mesh, previous, plane,
+    seeds, pad=pad)``, each computed only from the candidate faces the mesh's
+    :class:`~nuslice.geometry.index.FaceIndex` returns for the plane and for the
+    wedge between the planes. On meshes of ``PARALLEL_MIN_FACES`` faces or more
+    the section runs on a second thread while this one walks the wedge.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    plane, previous : Plane
+        The trial plane ``i + 1`` and the previous layer's plane ``i``.
+    seeds : (s,) int
+        Faces of the previous layer's loops.
+    pad : float
+        Tolerance of the wedge test.
+
+    Returns
+    -------
+    sec : Section
+    reached : (r,) int64
+        Sorted face ids.
+    """
+    index = mesh.face_index
+    mesh.triangles, mesh.face_edges, mesh.face_neighbors  # built here, not raced by two threads
+
+    def cut() -> Section:
+        return section(mesh, plane, faces=index.near_plane(plane))
+
+    pool = _executor() if mesh.n_faces >= PARALLEL_MIN_FACES else None
+    job = pool.submit(cut) if pool is not None else None
+    reached = reachable_faces(mesh, previous, plane, seeds, pad=pad, faces=index.between(previous, plane, pad=pad))
+    sec = job.result() if job is not None else cut()
+    return sec, reached

@@ -38,7 +38,7 @@ from ..geometry.sampling import sample_loops
 from ..geometry.section import Section, section
 from ..limits import Window, correct
 from ..tolerances import CAP_RTOL, SECTION_EPS, THICKNESS_RTOL, WINDOW_RTOL
-from .connectivity import band_faces, flood, reachable_faces
+from .connectivity import band_faces, flood, section_and_reach
 from .coverage import unreached_regions
 from .result import Layer, SliceResult
 
@@ -157,11 +157,10 @@ class _Cut:
 
 def _cut(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarray, pad: float) -> _Cut | None:
     """Section ``plane`` and keep the regions connected to ``seeds`` (None if nothing is kept)."""
-    index = mesh.face_index  # spatial index: each query touches only the faces near the planes
-    sec = section(mesh, plane, faces=index.near_plane(plane))
+    # from the spatial index (only faces near the planes), section and wedge walk concurrently
+    sec, reached = section_and_reach(mesh, plane, previous, seeds, pad=pad)
     if sec.n_loops == 0:
         return None
-    reached = reachable_faces(mesh, previous, plane, seeds, pad=pad, faces=index.between(previous, plane, pad=pad))
     if len(reached) == 0:
         return None
     touch = np.isin(sec.faces, reached)

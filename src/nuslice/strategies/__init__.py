@@ -36,3 +36,16 @@ def get_strategy(name: str) -> Callable:
 def gauss_fit(mesh, params, *, input_info, progress=None):
     """The paper's method: Gauss-map plane fit, translate/rotate into the window."""
     return slice_prepared(mesh, params, input_info=input_info, progress=progress, strategy="gauss-fit")
+
+
+def _discover() -> None:
+    """Import every strategy module of this package, so each registers itself."""
+    import importlib
+    import pkgutil
+
+    for m in pkgutil.iter_modules(__path__):
+        if not m.name.startswith("_"):
+            importlib.import_module(f"{__name__}.{m.name}")
+
+
+_discover()

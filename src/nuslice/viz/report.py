@@ -106,8 +106,9 @@ def report_html(
     labels: Sequence[str] | None = None,
     title: str | None = None,
     view: bool = True,
+    names: Sequence[str] | None = None,
 ) -> str:
-    """The report page as a string (see :func:`write_report`); ``meshes``, ``notes``, ``metrics`` per result."""
+    """The report page as a string (see :func:`write_report`); ``meshes``, ``notes``, ``metrics``, ``names`` per result."""
     from . import plots, view3d
 
     rs = _as_list(results)
@@ -123,13 +124,13 @@ def report_html(
     out = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"]
     out.append(f"<h1>{html.escape(title)}</h1>")
     # metrics table
-    names: list[str] = []
+    rows: list[str] = []
     for m in metrics:
         for n in m:
-            if n not in names:
-                names.append(n)
+            if n not in rows:
+                rows.append(n)
     out.append("<h2>Part metrics</h2><table id='metrics'><tr><th></th>" + "".join(f"<th>{html.escape(l)}</th>" for l in labs) + "</tr>")
-    for n in names:
+    for n in rows:
         cells = "".join(f"<td class='v'>{html.escape(_fmt(m.get(n)))}</td>" for m in metrics)
         out.append(f"<tr><th>{html.escape(n)}</th>{cells}</tr>")
     out.append("</table>")
@@ -142,7 +143,7 @@ def report_html(
         for i, (r, m, nt) in enumerate(zip(rs, meshes, notes)):
             if k > 1:
                 out.append(f"<h3>{html.escape(labs[i])}</h3>")
-            fig = view3d.figure(r, mesh=m, note=nt, height=720)
+            fig = view3d.figure(r, mesh=m, note=nt, height=720, name=names[i] if names else None)
             div = view3d.to_html(fig, full_html=False, include_plotlyjs=(i == 0), div_id=f"nuslice-view-{i}")
             out.append(f"<div class='view'>{div}</div>")
     # plots
@@ -207,7 +208,7 @@ def write_report(
     """
     from ..io.atomic import atomic_write_text
     from . import plots
-    from .view3d import find_mesh
+    from .view3d import default_title_name, find_mesh
 
     rs = _as_list(results_or_result)
     if not rs:
@@ -232,7 +233,8 @@ def write_report(
         hp = Path(html_path)
         if str(hp.parent) and not hp.parent.exists():
             raise ValueError(f"output folder does not exist: {hp.parent}")
-        text = report_html(rs, meshes=meshes, notes=notes, metrics=mets, labels=labels, title=title)
+        names = [default_title_name(r, p) for r, p in zip(rs, lp)]
+        text = report_html(rs, meshes=meshes, notes=notes, metrics=mets, labels=labels, title=title, names=names)
         out["html"] = atomic_write_text(hp, text)
     if png_dir is not None:
         out["pngs"] = plots.write_pngs(rs, png_dir, labels=labels if k > 1 else None)

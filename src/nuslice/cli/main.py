@@ -79,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     p = sub.add_parser("slice", help="slice a mesh into a layers file")
-    p.add_argument("input", help="mesh file (STL, OBJ, PLY, 3MF, GLB, OFF), in mm")
+    p.add_argument("input", help="mesh file (STL, OBJ, PLY, 3MF, GLB, OFF), in mm, or example:bent_pipe / example:collector")
     p.add_argument("-o", "--output", required=True, help="layers file to write (JSON)")
     add_limits(p)
     add_base(p)
@@ -150,12 +150,13 @@ def print_summary(result, *, title: str = "nuslice") -> None:
 
 def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bool = False, strategy: str = "gauss-fit", **kw):
     """Load and check everything first, then slice with a progress bar, then write atomically."""
-    from ..api import as_mesh, slice_mesh
+    from ..api import slice_mesh
+    from ..io.parts import load_part
     from ..slicing.engine import make_params
     from ..strategies import get_strategy
 
     get_strategy(strategy)
-    mesh, info = as_mesh(source, allow_open=allow_open)
+    mesh, info = load_part(source, allow_open=allow_open)
     make_params(mesh, **{k: v for k, v in kw.items() if k != "input_info"})
     with _progress_bar(quiet)(label) as cb:
         result = slice_mesh(mesh, progress=cb, allow_open=allow_open, strategy=strategy, input_info=info, **kw)
@@ -192,10 +193,10 @@ def cmd_demo(args) -> int:
 
     folder = Path(args.output_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    part = examples.get(args.part)
+    examples.get(args.part)  # a clear error for an unknown part, before anything is written
     out = folder / f"{args.part}.layers.json"
     result = _slice_to_file(
-        part, out, quiet=args.quiet, label=args.part, layer_height=2.0, min_thickness=1.0, max_thickness=3.0
+        f"example:{args.part}", out, quiet=args.quiet, label=args.part, layer_height=2.0, min_thickness=1.0, max_thickness=3.0
     )
     if not args.quiet:
         print_summary(result, title=f"demo: {args.part}, H=2 mm, [1, 3] mm")

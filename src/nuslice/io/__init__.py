@@ -3,14 +3,18 @@
 from .atomic import atomic_write_bytes, atomic_write_text
 from .layers_file import load_layers, save_layers
 from .mesh_io import SUPPORTED, MeshError, load_mesh, prepare_mesh
+from .parts import EXAMPLE_PREFIX, load_part, mesh_for_layers
 
 __all__ = [
+    "EXAMPLE_PREFIX",
     "SUPPORTED",
     "MeshError",
     "atomic_write_bytes",
     "atomic_write_text",
     "load_layers",
     "load_mesh",
+    "load_part",
+    "mesh_for_layers",
     "prepare_mesh",
     "save_layers",
 ]

@@ -23,7 +23,7 @@ from .core import (
     part_metrics,
     weighted_percentile,
 )
-from .inputs import load_part, mesh_for_layers
+from ..io.parts import load_part, mesh_for_layers
 from .study import compare, parse_windows, strategy_names, sweep
 
 __all__ = [

@@ -15,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Iterable, Sequence
 
 from .core import part_metrics
-from .inputs import load_part
+from ..io.parts import load_part
 
 __all__ = ["compare", "parse_windows", "strategy_names", "sweep"]
 
@@ -85,7 +85,7 @@ def compare(
     ----------
     part : str, Path or (Mesh, dict)
         A mesh file, ``"example:NAME"``, or a ``(mesh, input_info)`` pair as
-        returned by :func:`nuslice.metrics.inputs.load_part`.
+        returned by :func:`nuslice.io.parts.load_part`.
     strategies : sequence of str, optional
         Default: every registered strategy.
     layer_height, min_thickness, max_thickness : float, optional

@@ -143,7 +143,7 @@ def report_html(
         for i, (r, m, nt) in enumerate(zip(rs, meshes, notes)):
             if k > 1:
                 out.append(f"<h3>{html.escape(labs[i])}</h3>")
-            fig = view3d.figure(r, mesh=m, note=nt, height=720, name=names[i] if names else None)
+            fig = view3d.figure(r, mesh=m, note=nt, height=720, name=names[i] if names else None, compact=True)
             div = view3d.to_html(fig, full_html=False, include_plotlyjs=(i == 0), div_id=f"nuslice-view-{i}")
             out.append(f"<div class='view'>{div}</div>")
     # plots

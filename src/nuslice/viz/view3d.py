@@ -238,6 +238,7 @@ def figure(
     line_width: float = 4.0,
     colorscale: str = COLORSCALE,
     height: int | None = None,
+    compact: bool = False,
 ):
     """Build the plotly figure of ``result`` (see the module docstring).
 
@@ -258,6 +259,12 @@ def figure(
         drawn in the "needs support" trace.
     max_faces : int
         The part is decimated for display above this many facets.
+    compact : bool
+        Leave out what the page script can rebuild: the hover data
+        (``customdata``) and the tilt / iterations colour arrays, rebuilt in the
+        browser from the per-layer values in ``layout.meta``. About 40 % smaller
+        for large stacks; :func:`write_html` uses it. Keep the default ``False``
+        for a figure shown without the page script (``fig.show()``).
 
     Returns
     -------
@@ -356,7 +363,7 @@ def figure(
                 showscale=True,
                 colorbar=dict(title=dict(text=COLOUR_MODES["thickness"]), len=0.75, thickness=22, x=1.0),
             ),
-            customdata=custom,
+            customdata=None if compact else custom,
             hovertemplate=(
                 "layer %{customdata[0]:.0f}<br>thickness %{customdata[1]:.3f} mm<br>"
                 "tilt %{customdata[2]:.2f}°<br>iterations %{customdata[3]:.0f}<extra></extra>"
@@ -391,7 +398,7 @@ def figure(
                 method="restyle",
                 args=[
                     {
-                        "line.color": [_b64(vals, "float32")],
+                        **({} if compact else {"line.color": [_b64(vals, "float32")]}),
                         "line.cmin": [a],
                         "line.cmax": [b],
                         "line.colorbar.title.text": [label],
@@ -489,6 +496,9 @@ def figure(
                 "support_facets": n_support,
                 "layers": n,
                 "warnings": list(s.get("warnings", [])),
+                "compact": bool(compact),
+                "tilt": [round(float(x), 6) for x in layer_tilts(result)] if compact else None,
+                "iterations": [int(l.iterations) for l in result.layers] if compact else None,
             }
         },
     )
@@ -517,6 +527,31 @@ POST_SCRIPT = r"""
   }
   var zfull = Float32Array.from(dec(gd.data[cfg.loops].z));
   var last = cfg.ends.length - 1;
+  var N = zfull.length;
+  var colourArrays = null;
+  function perPoint(vals) {
+    var out = new Float32Array(N), s = 0;
+    for (var k = 0; k < cfg.ends.length; k++) { out.fill(vals[k], s, cfg.ends[k]); s = cfg.ends[k]; }
+    return out;
+  }
+  var ready = Promise.resolve();
+  if (cfg.compact) {
+    // rebuild what the file leaves out: per-point colours and the hover data
+    var th = Float32Array.from(dec(gd.data[cfg.loops].line.color));
+    colourArrays = {thickness: th, tilt: perPoint(cfg.tilt), iterations: perPoint(cfg.iterations)};
+    var cd = new Float32Array(4 * N), s0 = 0;
+    for (var k = 0; k < cfg.ends.length; k++) {
+      for (var i = s0; i < cfg.ends[k]; i++) {
+        cd[4 * i] = k; cd[4 * i + 1] = th[i]; cd[4 * i + 2] = cfg.tilt[k]; cd[4 * i + 3] = cfg.iterations[k];
+      }
+      s0 = cfg.ends[k];
+    }
+    ready = Plotly.restyle(gd, {customdata: [{dtype: 'f4', bdata: cd.buffer, shape: N + ',4'}]}, [cfg.loops]);
+  }
+  function setColours(name) {
+    if (!colourArrays || !colourArrays[name]) { return Promise.resolve(); }
+    return Plotly.restyle(gd, {'line.color': [colourArrays[name]]}, [cfg.loops]);
+  }
   var state = {ready: true, ms: Math.round(performance.now()), upto: last, layers: cfg.ends.length, points: zfull.length,
                shown: zfull.length, colour: cfg.colours[0], support: false};
   var el = document.createElement('pre');
@@ -538,7 +573,7 @@ POST_SCRIPT = r"""
       if (menu.buttons[j].label === name) {
         var b = menu.buttons[j];
         state.colour = name; report();
-        return Plotly.restyle(gd, b.args[0], b.args[1]).then(function () {
+        return Plotly.restyle(gd, b.args[0], b.args[1]).then(function () { return setColours(name); }).then(function () {
           return Plotly.relayout(gd, {'updatemenus[0].active': j});
         });
       }
@@ -553,13 +588,16 @@ POST_SCRIPT = r"""
   }
   gd.on('plotly_sliderchange', function (e) { showUpTo(parseInt(e.step.value, 10)); });
   gd.on('plotly_buttonclicked', function (e) {
-    if (e.button && cfg.colours.indexOf(e.button.label) >= 0) { state.colour = e.button.label; }
+    if (e.button && cfg.colours.indexOf(e.button.label) >= 0) { state.colour = e.button.label; setColours(e.button.label); }
     else if (cfg.support !== null && cfg.support !== undefined) { state.support = !state.support; }
     report();
   });
   window.nusliceViews = window.nusliceViews || {};
   window.nusliceViews['{plot_id}'] = window.nusliceView = {showUpTo: showUpTo, colourBy: colourBy, showSupport: showSupport, state: state};
-  var p = Promise.resolve();
+  var p = ready.then(function () {
+    var fd = gd._fullData && gd._fullData[cfg.loops];
+    state.hover = !!(fd && fd.customdata && fd.customdata.length === N);
+  });
   var h = {};
   (window.location.hash || '').replace(/^#/, '').split('&').forEach(function (kv) {
     var i = kv.indexOf('='); if (i > 0) { h[kv.slice(0, i)] = decodeURIComponent(kv.slice(i + 1)); }
@@ -606,6 +644,7 @@ def write_html(result, path, mesh=None, **kw) -> Path:
     """
     from ..io.atomic import atomic_write_text
 
+    kw.setdefault("compact", True)
     fig = figure(result, mesh=mesh, **kw)
     html = to_html(fig, full_html=True, include_plotlyjs=True)
     return atomic_write_text(path, html)

@@ -37,7 +37,7 @@ def load_part(spec, *, allow_open: bool = False):
         Unknown example, missing or unreadable file, open mesh.
     """
     from ..api import as_mesh
-    from ..io.mesh_io import load_mesh
+    from .mesh_io import load_mesh
 
     s = str(spec)
     if s.startswith(EXAMPLE_PREFIX):

@@ -137,6 +137,7 @@ def test_slider_and_colour_modes_in_the_browser(demo_view, tmp_path):
     full = status(demo_view.as_uri(), tmp_path)
     assert full["ready"] and full["upto"] == full["layers"] - 1 and full["shown"] == full["points"] > 1000
     assert full["colour"] == "thickness" and full["support"] is False
+    assert full["hover"] is True  # the page rebuilt the hover data of every point
     st = status(demo_view.as_uri() + "#upto=10&colour=tilt", tmp_path)
     assert st["upto"] == 10 and st["colour"] == "tilt" and "error" not in st
     assert 0 < st["shown"] < full["points"] / 4

@@ -159,6 +159,20 @@ def test_colour_buttons_and_slider(pipe):
     assert all(s.method == "skip" for s in sl.steps) and sl.active == len(pipe.layers) - 1
 
 
+def test_compact_figure_leaves_rebuildable_data_to_the_page(pipe):
+    fig = view3d.figure(pipe, compact=True)
+    meta = fig.layout.meta["nuslice"]
+    loops = fig.data[meta["loops"]]
+    assert loops.customdata is None and meta["compact"] is True
+    for b in fig.layout.updatemenus[0].buttons:
+        assert "line.color" not in b.args[0] and "line.cmin" in b.args[0]
+    np.testing.assert_allclose(meta["tilt"], view3d.layer_tilts(pipe), atol=1e-6)
+    assert meta["iterations"] == [l.iterations for l in pipe.layers]
+    np.testing.assert_allclose(np.asarray(loops.line.color, float), view3d.trace_arrays(pipe)["thickness"].astype(np.float32))
+    full = len(view3d.to_html(view3d.figure(pipe)))
+    assert len(view3d.to_html(fig)) < full
+
+
 def test_slider_steps_are_capped():
     assert view3d._slider_layers(5) == [0, 1, 2, 3, 4]
     s = view3d._slider_layers(1000)
@@ -209,6 +223,7 @@ def test_write_html_is_self_contained(tmp_path, pipe):
     assert not re.search(r"<script[^>]+src=[\"']?https?:", text, re.I)
     assert not re.search(r"<link[^>]+href=[\"']?https?:", text, re.I)
     assert "nuslice-status" in text and "plotly_sliderchange" in text
+    assert '"compact":true' in text
     assert not list(tmp_path.glob(".*.tmp"))  # atomic write left nothing behind
 
 

@@ -20,8 +20,9 @@ def load_part(spec, *, allow_open: bool = False):
 
     Parameters
     ----------
-    spec : str or Path
-        A mesh file, or ``"example:bent_pipe"`` / ``"example:collector"``.
+    spec : str, Path, trimesh.Trimesh or Mesh
+        A mesh file, ``"example:bent_pipe"`` / ``"example:collector"``, or a mesh
+        already in memory.
     allow_open : bool
         Accept a mesh that is not closed.
 
@@ -39,6 +40,8 @@ def load_part(spec, *, allow_open: bool = False):
     from ..api import as_mesh
     from .mesh_io import load_mesh
 
+    if not isinstance(spec, (str, Path)):
+        return as_mesh(spec, allow_open=allow_open)  # a trimesh.Trimesh or a Mesh
     s = str(spec)
     if s.startswith(EXAMPLE_PREFIX):
         from .. import examples

@@ -83,8 +83,8 @@ def compare(
 
     Parameters
     ----------
-    part : str, Path or (Mesh, dict)
-        A mesh file, ``"example:NAME"``, or a ``(mesh, input_info)`` pair as
+    part : str, Path, trimesh.Trimesh, Mesh or (Mesh, dict)
+        A mesh file, ``"example:NAME"``, a mesh in memory, or a ``(mesh, input_info)`` pair as
         returned by :func:`nuslice.io.parts.load_part`.
     strategies : sequence of str, optional
         Default: every registered strategy.

@@ -76,6 +76,14 @@ class Layer:
     def n_loops(self) -> int:
         return int(len(self.offsets) - 1)
 
+    def __repr__(self) -> str:
+        o, n = np.round(self.plane.origin, 3).tolist(), np.round(self.plane.normal, 4).tolist()
+        return (
+            f"Layer(index={self.index}, parent={self.parent}, kind={self.kind!r}, origin={o}, normal={n}, "
+            f"loops={self.n_loops}, holes={int(self.hole.sum())}, points={len(self.points)}, "
+            f"thickness=[{self.thickness_min:.3f}, {self.thickness_max:.3f}], iterations={self.iterations})"
+        )
+
     def loop(self, i: int) -> np.ndarray:
         """(k, 3) float: the points of loop ``i``."""
         return self.points[self.offsets[i] : self.offsets[i + 1]]
@@ -185,6 +193,14 @@ class SliceResult:
 
     def __len__(self) -> int:
         return len(self.layers)
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (
+            f"SliceResult(strategy={self.params.get('strategy')!r}, layers={len(self.layers)}, "
+            f"thickness=[{s.get('thickness_min')}, {s.get('thickness_max')}], "
+            f"unreached={len(self.unreached)}, time_s={s.get('time_s')})"
+        )
 
     @property
     def normals(self) -> np.ndarray:

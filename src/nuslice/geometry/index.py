@@ -269,6 +269,26 @@ class FaceIndex:
         self._local.gen = g
         return st, g
 
+    def isin(self, query: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """``np.isin(query, ids)`` for face ids, in O(len(query) + len(ids)) without sorting.
+
+        Parameters
+        ----------
+        query : (q,) int
+            Face ids (negative ids, e.g. the ``-1`` ends of open chains, give False).
+        ids : (k,) int
+            Face ids in ``[0, m)``.
+
+        Returns
+        -------
+        (q,) bool
+        """
+        query = np.asarray(query, dtype=np.int64)
+        st, g = self.stamps()
+        st[np.asarray(ids, dtype=np.int64)] = g
+        ok = (query >= 0) & (query < self.n_faces)
+        return ok & (st.take(np.where(ok, query, 0)) == g)
+
     def first_occurrences(self, ids: np.ndarray) -> np.ndarray:
         """``ids`` without repeats (one occurrence of each kept), in O(len(ids)) without a sort.
 

@@ -115,7 +115,7 @@ def band_faces(mesh: Mesh, plane: Plane, low: float, high: float, *, faces: np.n
 FLOOD_MAX_ROUNDS = 256
 
 
-def flood(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+def flood(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray, *, sort: bool = True) -> np.ndarray:
     """Faces of ``allowed`` connected to ``seeds`` through edges between allowed faces.
 
     Parameters
@@ -125,10 +125,15 @@ def flood(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     seeds : (s,) int
         Face ids to start from; seeds not in ``allowed`` are ignored.
 
+    sort : bool
+        Sort the answer (the default); ``False`` leaves it in walk order, which
+        saves a sort where only the set matters.
+
     Returns
     -------
     (r,) int
-        Sorted face ids reached (a subset of ``allowed``, no repeats).
+        Face ids reached (a subset of ``allowed``, no repeats), sorted unless
+        ``sort=False``.
 
     Notes
     -----
@@ -165,7 +170,8 @@ def flood(mesh: Mesh, allowed: np.ndarray, seeds: np.ndarray) -> np.ndarray:
         parts.append(front)
         rounds += 1
     out = np.concatenate(parts)
-    out.sort()
+    if sort:
+        out.sort()
     return out
 
 
@@ -241,7 +247,8 @@ def section_and_reach(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarr
     -------
     sec : Section
     reached : (r,) int64
-        Sorted face ids.
+        Face ids, no repeats, in no particular order (test membership with
+        :meth:`~nuslice.geometry.index.FaceIndex.isin`).
     """
     index = mesh.face_index
     mesh.triangles, mesh.face_edges, mesh.face_neighbors  # built here, not raced by two threads
@@ -251,6 +258,7 @@ def section_and_reach(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarr
 
     pool = _executor() if mesh.n_faces >= PARALLEL_MIN_FACES else None
     job = pool.submit(cut) if pool is not None else None
-    reached = reachable_faces(mesh, previous, plane, seeds, pad=pad, faces=index.between(previous, plane, pad=pad))
+    allowed = between_faces(mesh, previous, plane, faces=index.between(previous, plane, pad=pad), pad=pad)
+    reached = flood(mesh, allowed, seeds, sort=False)
     sec = job.result() if job is not None else cut()
     return sec, reached

@@ -163,7 +163,7 @@ def _cut(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarray, pad: floa
         return None
     if len(reached) == 0:
         return None
-    touch = np.isin(sec.faces, reached)
+    touch = mesh.face_index.isin(sec.faces, reached)  # np.isin without sorting the wedge
     loop_hit = np.maximum.reduceat(touch.astype(np.int8), sec.offsets[:-1]).astype(bool)
     if not loop_hit.any():
         return None

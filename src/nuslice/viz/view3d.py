@@ -127,13 +127,13 @@ def find_mesh(result, mesh=None, *, layers_path=None) -> tuple[Any, str | None]:
     """The mesh to draw with ``result``, and a note for the view (or ``None``).
 
     In order: ``mesh`` as an object (a Mesh or a trimesh), ``result.mesh``, then
-    :func:`nuslice.metrics.mesh_for_layers` with ``mesh`` as a path or
+    :func:`nuslice.io.parts.mesh_for_layers` with ``mesh`` as a path or
     ``example:NAME`` (a sha256 differing from the layers file's ``input.sha256``
     gives a note), else the layers file's ``input.file`` (tried beside
     ``layers_path`` too; used only if its sha256 matches). When no mesh is
     found, returns ``(None, note)`` saying why: the view then shows the layers alone.
     """
-    from ..metrics import mesh_for_layers
+    from ..io.parts import mesh_for_layers
 
     if mesh is not None and not isinstance(mesh, (str, Path)):
         return mesh, None

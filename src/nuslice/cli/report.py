@@ -1,8 +1,10 @@
-"""``nuslice report``: the quality metrics of an existing layers file.
+"""``nuslice report``: the quality metrics of one or several layers files.
 
-The mesh is the one recorded in the file (``input.file``, checked against
+The mesh is the one recorded in each file (``input.file``, checked against
 ``input.sha256``) or the one given with ``--mesh``. The metrics are computed by
-:func:`nuslice.metrics.part_metrics` and :func:`nuslice.metrics.layer_metrics`.
+:func:`nuslice.metrics.part_metrics` and :func:`nuslice.metrics.layer_metrics`;
+``--html`` and ``--png`` write the report of :func:`nuslice.viz.write_report`
+(several files are compared side by side).
 """
 
 from __future__ import annotations
@@ -27,11 +29,13 @@ def register(subparsers) -> None:
     from .compare import FORMATS, _threshold
 
     p = subparsers.add_parser("report", help="print the quality metrics of a layers file")
-    p.add_argument("layers", metavar="LAYERS.json", help="layers file written by nuslice slice/compare")
+    p.add_argument("layers", metavar="LAYERS.json", nargs="+", help="layers file(s) written by nuslice slice/compare")
     p.add_argument("--mesh", default=None, metavar="PATH", help="the sliced mesh (default: the file named in the layers file)")
     p.add_argument("--format", choices=FORMATS, default="table", help="output format (default table)")
     p.add_argument("--threshold", type=_threshold, default=45.0, metavar="DEG", help="overhang needing support (default 45)")
     p.add_argument("--per-layer", action="store_true", help="print one row per layer instead of the part summary")
+    p.add_argument("--html", default=None, metavar="PATH", help="also write the HTML report (3-D view, metrics, plots)")
+    p.add_argument("--png", default=None, metavar="DIR", help="also write the plots as PNG files into DIR")
     p.set_defaults(func=cmd_report)
 
 
@@ -53,30 +57,60 @@ def _layer_rows(result) -> list[dict]:
 
 
 def cmd_report(args) -> int:
+    from pathlib import Path
+
     from ..api import load_layers
     from ..metrics import mesh_for_layers, part_metrics
     from .compare import COMPARE_COLUMNS, emit_rows
 
-    result = load_layers(args.layers)
-    mesh, note = mesh_for_layers(result, args.layers, mesh=args.mesh)
-    if note:
-        print(f"nuslice: warning: {note}", file=sys.stderr)
-    if args.per_layer:
-        emit_rows(_layer_rows(result), LAYER_COLUMNS, args.format, title=args.layers)
-        return 0
-    pm = part_metrics(result, mesh, threshold_deg=args.threshold)
-    row = pm.to_dict()
-    if args.format == "json":
-        import json
+    for target in (args.html,):
+        if target and not Path(target).parent.exists():
+            raise ValueError(f"output folder does not exist: {Path(target).parent}")
+    results, meshes, rows = [], [], []
+    for path in args.layers:
+        result = load_layers(path)
+        mesh, note = mesh_for_layers(result, path, mesh=args.mesh)
+        if note:
+            print(f"nuslice: warning: {note}", file=sys.stderr)
+        results.append(result)
+        meshes.append(mesh)
+        if args.per_layer:
+            emit_rows(_layer_rows(result), LAYER_COLUMNS, args.format, title=path)
+        else:
+            rows.append({"file": path, **part_metrics(result, mesh, threshold_deg=args.threshold).to_dict()})
+    if rows:
+        if args.format == "json":
+            import json
 
-        print(json.dumps(row, indent=2, allow_nan=False))
-        return 0
-    cols = COMPARE_COLUMNS + (
-        ("cap_layers", "cap layers", "{}"),
-        ("thickness_min", "t min", "{:.3f}"),
-        ("thickness_max", "t max", "{:.3f}"),
-        ("tilt_max_deg", "max tilt °", "{:.1f}"),
-        ("unassigned_area_mm2", "unassigned mm²", "{:.0f}"),
-    )
-    emit_rows([row], cols, args.format, title=f"{args.layers} (support above {args.threshold:g}°)")
+            print(json.dumps(rows[0] if len(rows) == 1 else rows, indent=2, allow_nan=False))
+        else:
+            cols = COMPARE_COLUMNS + (
+                ("cap_layers", "cap layers", "{}"),
+                ("thickness_min", "t min", "{:.3f}"),
+                ("thickness_max", "t max", "{:.3f}"),
+                ("tilt_max_deg", "max tilt °", "{:.1f}"),
+                ("unassigned_area_mm2", "unassigned mm²", "{:.0f}"),
+            )
+            if len(rows) > 1:
+                cols = (("file", "file", "{}"),) + cols
+            title = args.layers[0] if len(rows) == 1 else f"{len(rows)} layers files"
+            emit_rows(rows, cols, args.format, title=f"{title} (support above {args.threshold:g}°)")
+    if args.html or args.png:
+        from ..viz import write_report
+
+        labels = [Path(p).name.removesuffix(".json").removesuffix(".layers") for p in args.layers]
+        out = write_report(
+            results if len(results) > 1 else results[0],
+            html_path=args.html,
+            png_dir=args.png,
+            mesh=meshes if len(meshes) > 1 else meshes[0],
+            labels=labels,
+            layers_paths=list(args.layers),
+        )
+        if out.get("html"):
+            print(f"report: {out['html']}", file=sys.stderr)
+        for png in out.get("pngs", []):
+            print(f"plot: {png}", file=sys.stderr)
+        for n in filter(None, out.get("notes", [])):
+            print(f"nuslice: note: {n}", file=sys.stderr)
     return 0

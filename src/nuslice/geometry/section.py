@@ -183,26 +183,8 @@ def vertex_distances(mesh: Mesh, plane: Plane, vertices: np.ndarray | None = Non
     return vertex_dots(v, plane.normal) - float(plane.origin @ plane.normal)
 
 
-def _list_rank(nxt: np.ndarray) -> np.ndarray:
-    """Distance of every node to the end of its chain, by pointer doubling.
-
-    ``nxt`` (k,) int describes disjoint chains (-1 ends a chain). O(k log k), no
-    Python loop over nodes.
-    """
-    k = len(nxt)
-    rank = (nxt >= 0).astype(np.int64)
-    ptr = nxt.copy()
-    while True:
-        live = ptr >= 0
-        if not live.any():
-            return rank
-        idx = np.flatnonzero(live)
-        rank[idx] += rank[ptr[idx]]
-        ptr[idx] = ptr[ptr[idx]]
-
-
-def _structures(nxt: np.ndarray) -> tuple[int, np.ndarray]:
-    """Label the chains and cycles of a successor map, by pointer doubling.
+def _walk(nxt: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """Label the chains and cycles of a successor map and rank their nodes, by pointer doubling.
 
     Parameters
     ----------
@@ -213,29 +195,53 @@ def _structures(nxt: np.ndarray) -> tuple[int, np.ndarray]:
     Returns
     -------
     n : int
-        Number of structures.
+        Number of structures (the weak components of the graph).
     label : (k,) int64
-        Structure of each node, ``0 .. n - 1`` (the weak components of the graph,
-        as ``scipy.sparse.csgraph.connected_components`` would find them, up to
-        numbering). O(k log k) in ``ceil(log2 k)`` vectorised rounds, no Python
-        loop over nodes and no sparse-matrix construction.
+        Structure of each node, ``0 .. n - 1``.
+    closed : (n,) bool
+        Whether each structure is a cycle.
+    rank : (k,) int64
+        Steps from each node to the end of its structure: to the tail of a chain;
+        for a cycle, to the end of the chain obtained by cutting the cycle just
+        before its smallest node (which gets rank ``len - 1`` and starts the loop).
+
+    Notes
+    -----
+    ``ceil(log2 k)`` vectorised rounds; each doubles the window of nodes ahead
+    that every node summarises: the smallest node in it and the steps to that
+    node, and the steps to the chain's tail (a tail points to itself). No Python
+    loop over nodes, no sparse matrices.
     """
     k = len(nxt)
     if k == 0:
-        return 0, np.zeros(0, np.int64)
+        z = np.zeros(0, np.int64)
+        return 0, z, np.zeros(0, bool), z
     nodes = np.arange(k)
-    ptr = np.where(nxt >= 0, nxt, nodes)  # a chain's tail points to itself
+    ptr = np.where(nxt >= 0, nxt, nodes)
     low = nodes.copy()
+    dist = np.zeros(k, np.int64)  # steps to the first occurrence of ``low`` ahead
+    rank = (nxt >= 0).astype(np.int64)  # steps to the tail (chains)
+    step = 1
     for _ in range(max(1, int(k - 1).bit_length())):
-        np.minimum(low, low.take(ptr), out=low)  # smallest node among the next 2**i
+        lp = low.take(ptr)
+        better = lp < low
+        dist = np.where(better, dist.take(ptr) + step, dist)
+        low = np.where(better, lp, low)
+        rank += rank.take(ptr)
         ptr = ptr.take(ptr)
-    # after 2**i >= k jumps a chain node points at its tail; a cycle's low is its smallest node
-    in_chain = nxt.take(ptr) < 0
-    raw = np.where(in_chain, ptr, low)
+        step *= 2
+    in_chain = nxt.take(ptr) < 0  # a chain node now points at its tail
+    raw = np.where(in_chain, ptr, low)  # tail of a chain, smallest node of a cycle
     present = np.zeros(k, bool)
     present[raw] = True
     ids = np.cumsum(present) - 1
-    return int(ids[-1] + 1), ids.take(raw)
+    lab = ids.take(raw)
+    n = int(ids[-1] + 1)
+    closed = np.zeros(n, bool)
+    closed[lab[~in_chain]] = True
+    length = np.bincount(lab, minlength=n).take(lab)
+    rank = np.where(in_chain, rank, (dist - 1) % length)
+    return n, lab, closed, rank
 
 
 def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: float = 0.0) -> Section:
@@ -322,25 +328,7 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
         nxt[src[~keep]] = -1
 
     # structures (loops and chains) are the weak components of the successor graph
-    src = np.flatnonzero(nxt >= 0)
-    n_struct, lab = _structures(nxt)
-    has_pred = np.zeros(k, bool)
-    has_pred[nxt[src]] = True
-    # a structure with a node that has no predecessor is an open chain, headed by it
-    is_chain = np.zeros(n_struct, bool)
-    is_chain[lab[~has_pred]] = True
-    start = np.full(n_struct, k, np.int64)
-    nodes = np.arange(k)
-    np.minimum.at(start, lab[~has_pred], nodes[~has_pred])  # chain heads
-    cyc = ~is_chain[lab]
-    np.minimum.at(start, lab[cyc], nodes[cyc])  # smallest node starts a cycle
-    is_closed_struct = ~is_chain
-    nxt_b = nxt.copy()
-    if is_closed_struct.any():
-        pred = np.full(k, -1)
-        pred[nxt[src]] = src
-        nxt_b[pred[start[is_closed_struct]]] = -1
-    rank = _list_rank(nxt_b)
+    n_struct, lab, is_closed_struct, rank = _walk(nxt)
     node_order = np.lexsort((-rank, lab))
     counts = np.bincount(lab, minlength=n_struct)
 

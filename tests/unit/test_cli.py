@@ -78,3 +78,10 @@ def test_module_entry_point():
 
     r = subprocess.run([sys.executable, "-m", "nuslice", "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and "nuslice" in r.stdout
+
+
+def test_output_is_a_folder(tmp_path, part, capsys):
+    assert main(["-q", "slice", str(part), "-o", str(tmp_path), "-H", "2", "-A", "1", "-B", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "is a folder" in err and len(err.strip().splitlines()) == 1
+    assert [p.name for p in tmp_path.iterdir()] == ["cyl.stl"]

@@ -167,6 +167,8 @@ def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bo
 # ------------------------------------------------------------------ commands
 def cmd_slice(args) -> int:
     out = Path(args.output)
+    if out.is_dir():
+        raise CliError(f"-o {out} is a folder; give the layers file's name, e.g. {out / 'part.layers.json'}")
     if not out.parent.exists() and str(out.parent):
         raise CliError(f"output folder does not exist: {out.parent}")
     result = _slice_to_file(

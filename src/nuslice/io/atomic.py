@@ -16,6 +16,8 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     file is renamed over ``path`` (an atomic replace on POSIX and Windows).
     """
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"cannot write {path}: it is a folder; give a file name")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.exists():
         raise ValueError(f"cannot write {path}: folder {folder} does not exist")

@@ -164,17 +164,22 @@ def cmd_compare(args) -> int:
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"--out is not a folder: {out_dir}")
+    from ..metrics.study import strategy_names
+    from .progress import count_bar
+
     part = load_part(args.input, allow_open=args.allow_open)
-    runs = compare(
-        part,
-        names,
-        layer_height=args.layer_height,
-        min_thickness=args.min_thickness,
-        max_thickness=args.max_thickness,
-        threshold_deg=args.threshold,
-        options=_options(args),
-        **_base_kw(args),
-    )
+    with count_bar(f"compare {_stem(args.input)}", len(names or strategy_names()), quiet=args.quiet) as cb:
+        runs = compare(
+            part,
+            names,
+            layer_height=args.layer_height,
+            min_thickness=args.min_thickness,
+            max_thickness=args.max_thickness,
+            threshold_deg=args.threshold,
+            options=_options(args),
+            progress=cb,
+            **_base_kw(args),
+        )
     rows = []
     for result, pm in runs:
         row = pm.to_dict()
@@ -199,17 +204,21 @@ def cmd_sweep(args) -> int:
         raise ValueError(f"--jobs must be a positive integer, got {args.jobs}")
     if args.plot and not Path(args.plot).resolve().parent.is_dir():
         raise ValueError(f"folder of --plot does not exist: {Path(args.plot).parent}")
-    rows = sweep(
-        args.input,
-        windows,
-        layer_height=args.layer_height,
-        strategy=args.strategy,
-        threshold_deg=args.threshold,
-        jobs=args.jobs,
-        options=_options(args).get(args.strategy),
-        allow_open=args.allow_open,
-        **_base_kw(args),
-    )
+    from .progress import count_bar
+
+    with count_bar(f"sweep {_stem(args.input)}", len(windows), quiet=args.quiet) as cb:
+        rows = sweep(
+            args.input,
+            windows,
+            layer_height=args.layer_height,
+            strategy=args.strategy,
+            threshold_deg=args.threshold,
+            jobs=args.jobs,
+            options=_options(args).get(args.strategy),
+            allow_open=args.allow_open,
+            progress=cb,
+            **_base_kw(args),
+        )
     for r in rows:
         r["window"] = f"[{r['min_thickness']:g}, {r['max_thickness']:g}]"
     title = f"{args.input}: {args.strategy}, H={args.layer_height:g} mm"

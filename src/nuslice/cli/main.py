@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .progress import surface_bar
+
 __all__ = ["main", "build_parser"]
 
 EXIT_USAGE = 2
@@ -96,38 +98,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ------------------------------------------------------------------ helpers
-def _progress_bar(quiet: bool):
-    """A context manager yielding a ``progress(fraction, layers)`` callback drawing on stderr."""
-    from contextlib import contextmanager
-
-    @contextmanager
-    def bar(label: str):
-        if quiet:
-            yield None
-            return
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        console = Console(stderr=True)
-        with Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            TextColumn("{task.percentage:>5.1f}% of surface"),
-            TextColumn("{task.fields[layers]} layers"),
-            TimeElapsedColumn(),
-            console=console,
-            transient=False,
-        ) as prog:
-            task = prog.add_task(label, total=1.0, layers=0)
-
-            def cb(fraction: float, layers: int) -> None:
-                prog.update(task, completed=fraction, layers=layers)
-
-            yield cb
-
-    return bar
-
-
 def print_summary(result, *, title: str = "nuslice") -> None:
     from rich.console import Console
     from rich.table import Table
@@ -158,7 +128,7 @@ def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bo
     get_strategy(strategy)
     mesh, info = load_part(source, allow_open=allow_open)
     make_params(mesh, **{k: v for k, v in kw.items() if k != "input_info"})
-    with _progress_bar(quiet)(label) as cb:
+    with surface_bar(label, quiet=quiet) as cb:
         result = slice_mesh(mesh, progress=cb, allow_open=allow_open, strategy=strategy, input_info=info, **kw)
     result.save(out)
     return result

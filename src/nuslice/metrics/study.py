@@ -11,8 +11,8 @@ import importlib
 import math
 import os
 import pkgutil
-from concurrent.futures import ProcessPoolExecutor
-from typing import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Callable, Iterable, Sequence
 
 from .core import part_metrics
 from ..io.parts import load_part
@@ -77,6 +77,7 @@ def compare(
     threshold_deg: float = 45.0,
     options: dict[str, dict] | None = None,
     allow_open: bool = False,
+    progress: Callable[[int, int, str], None] | None = None,
     **base,
 ):
     """Slice one part with several strategies under the same limits.
@@ -95,6 +96,8 @@ def compare(
     options : dict, optional
         Per-strategy options, e.g. ``{"adaptive": {"cusp": 0.3}}``.
     allow_open : bool
+    progress : callable, optional
+        Called as ``progress(done, total, strategy)`` after each strategy.
     **base
         ``base_origin``, ``base_normal``, ``sampling_distance``, ``max_iterations``.
 
@@ -110,9 +113,12 @@ def compare(
 
     make_params(mesh, layer_height=h, min_thickness=a, max_thickness=b, **base)  # fail before any slicing
     options = options or {}
-    return [
-        _run(mesh, info, n, h=h, a=a, b=b, threshold_deg=threshold_deg, options=options.get(n), **base) for n in names
-    ]
+    out = []
+    for n in names:
+        out.append(_run(mesh, info, n, h=h, a=a, b=b, threshold_deg=threshold_deg, options=options.get(n), **base))
+        if progress is not None:
+            progress(len(out), len(names), n)
+    return out
 
 
 def parse_windows(text: str) -> list[tuple[float, float]]:
@@ -167,6 +173,7 @@ def sweep(
     jobs: int | None = None,
     options: dict | None = None,
     allow_open: bool = False,
+    progress: Callable[[int, int, str], None] | None = None,
     **base,
 ) -> list[dict]:
     """The influence of the thickness window (Lettori et al., Figure 11).
@@ -186,6 +193,8 @@ def sweep(
     options : dict, optional
         Options of the strategy.
     allow_open : bool
+    progress : callable, optional
+        Called as ``progress(done, total, "[a, b]")`` as each window finishes.
     **base
         ``base_origin``, ``base_normal``, ``sampling_distance``, ``max_iterations``.
 
@@ -206,13 +215,28 @@ def sweep(
     if jobs < 1:
         raise ValueError(f"jobs must be a positive integer, got {jobs}")
     args = (layer_height, strategy, threshold_deg, options, base)
+    done = 0
+
+    def tick(w):
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, n, f"[{w[0]:g}, {w[1]:g}]")
+
     if jobs == 1:
         global _PART
         saved, _PART = _PART, (mesh, info)
         try:
-            return [_sweep_one(w, *args) for w in windows]
+            rows = []
+            for w in windows:
+                rows.append(_sweep_one(w, *args))
+                tick(w)
+            return rows
         finally:
             _PART = saved
     with ProcessPoolExecutor(max_workers=min(jobs, n), initializer=_init_worker, initargs=(str(spec), allow_open)) as ex:
-        futs = [ex.submit(_sweep_one, w, *args) for w in windows]
+        futs = {ex.submit(_sweep_one, w, *args): w for w in windows}
+        for f in as_completed(futs):
+            f.result()
+            tick(futs[f])
         return [f.result() for f in futs]

@@ -31,12 +31,28 @@ def surface_bar(label: str, *, quiet: bool = False) -> Iterator[Callable[[float,
 
 @contextmanager
 def count_bar(label: str, total: int, *, quiet: bool = False) -> Iterator[Callable[[int, int, str], None] | None]:
-    """A bar over ``total`` runs (strategies, windows): yields ``progress(done, total, name)``."""
+    """A bar over ``total`` runs (strategies, windows): yields ``progress(done, total, name)``.
+
+    The bar appears at the first call, so that an input error raised before the
+    work starts prints its one line alone.
+    """
     if quiet:
         yield None
         return
     from rich.progress import MofNCompleteColumn, TextColumn
 
-    with _progress(MofNCompleteColumn(), TextColumn("{task.fields[last]}")) as prog:
-        task = prog.add_task(label, total=total, last="")
-        yield lambda done, n, name: prog.update(task, completed=done, total=n, last=f"done: {name}")
+    prog = _progress(MofNCompleteColumn(), TextColumn("{task.fields[last]}"))
+    task = None
+
+    def cb(done: int, n: int, name: str) -> None:
+        nonlocal task
+        if task is None:
+            prog.start()
+            task = prog.add_task(label, total=n, last="")
+        prog.update(task, completed=done, total=n, last=f"done: {name}" if name else "")
+
+    try:
+        yield cb
+    finally:
+        if task is not None:
+            prog.stop()

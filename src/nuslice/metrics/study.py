@@ -97,7 +97,8 @@ def compare(
         Per-strategy options, e.g. ``{"adaptive": {"cusp": 0.3}}``.
     allow_open : bool
     progress : callable, optional
-        Called as ``progress(done, total, strategy)`` after each strategy.
+        Called as ``progress(0, total, "")`` once the inputs are checked, then as
+        ``progress(done, total, strategy)`` after each strategy.
     **base
         ``base_origin``, ``base_normal``, ``sampling_distance``, ``max_iterations``.
 
@@ -113,6 +114,8 @@ def compare(
 
     make_params(mesh, layer_height=h, min_thickness=a, max_thickness=b, **base)  # fail before any slicing
     options = options or {}
+    if progress is not None:
+        progress(0, len(names), "")  # every check passed: the work starts
     out = []
     for n in names:
         out.append(_run(mesh, info, n, h=h, a=a, b=b, threshold_deg=threshold_deg, options=options.get(n), **base))
@@ -194,7 +197,8 @@ def sweep(
         Options of the strategy.
     allow_open : bool
     progress : callable, optional
-        Called as ``progress(done, total, "[a, b]")`` as each window finishes.
+        Called as ``progress(0, total, "")`` once the inputs are checked, then as
+        ``progress(done, total, "[a, b]")`` as each window finishes.
     **base
         ``base_origin``, ``base_normal``, ``sampling_distance``, ``max_iterations``.
 
@@ -216,6 +220,8 @@ def sweep(
         raise ValueError(f"jobs must be a positive integer, got {jobs}")
     args = (layer_height, strategy, threshold_deg, options, base)
     done = 0
+    if progress is not None:
+        progress(0, n, "")  # every check passed: the work starts
 
     def tick(w):
         nonlocal done

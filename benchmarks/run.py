@@ -76,6 +76,7 @@ def timed(fn: Callable[[], Any], repeat: int) -> tuple[list[float], Any]:
     """Run ``fn`` ``repeat`` times; the wall times (s) and the last result."""
     times, out = [], None
     for _ in range(max(1, repeat)):
+        out = None  # drop the previous result first: peak memory is that of one run
         t = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t)
@@ -126,26 +127,28 @@ def _prepare(ctx: Ctx) -> dict:
 
 @stage("topology")
 def _topology(ctx: Ctx) -> dict:
+    """The mesh's cached arrays, as slice_mesh builds them (``build_caches``), and each part alone."""
+    from nuslice.geometry.index import build_caches
     from nuslice.geometry.mesh import Mesh
 
-    def build(m):
-        t = {}
-        for name in ("face_edges", "face_neighbors", "face_normals", "triangles", "face_index"):
-            t0 = time.perf_counter()
-            getattr(m, name)
-            t[name] = time.perf_counter() - t0
-        return t
-
-    runs, parts = [], []
-    for i in range(ctx.repeat):
-        m = ctx.mesh if i == ctx.repeat - 1 else Mesh(ctx.mesh.vertices, ctx.mesh.faces, closed=ctx.mesh.closed)
+    base = ctx.mesh
+    # each part alone, on one thread, on a throw-away mesh (freed before the timed runs)
+    m = Mesh(base.vertices, base.faces, closed=base.closed)
+    split = {}
+    for name in ("face_edges", "face_neighbors", "face_normals", "triangles", "face_index"):
         t0 = time.perf_counter()
-        parts.append(build(m))
+        getattr(m, name)
+        split[name] = round(time.perf_counter() - t0, 6)
+    del m
+    runs = []
+    for i in range(ctx.repeat):
+        m = base if i == ctx.repeat - 1 else Mesh(base.vertices, base.faces, closed=base.closed)
+        t0 = time.perf_counter()
+        build_caches(m)  # what slice_mesh does up front (the index on a second thread on large meshes)
         runs.append(time.perf_counter() - t0)
         del m
-    split = {k: round(statistics.median(p[k] for p in parts), 6) for k in parts[0]}
-    ix = ctx.mesh.face_index
-    return summary(runs, parts_s=split, index_blocks=ix.n_blocks, index_mb=round(ix.nbytes() / 2**20, 1))
+    ix = base.face_index
+    return summary(runs, parts_single_thread_s=split, index_blocks=ix.n_blocks, index_mb=round(ix.nbytes() / 2**20, 1))
 
 
 @stage("uniform")

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Callable
 
 
+from .geometry.index import build_caches
 from .geometry.mesh import Mesh
 from .io.layers_file import load_layers
 from .io.mesh_io import load_mesh, prepare_mesh
@@ -106,6 +107,7 @@ def slice_mesh(
 
     run = get_strategy(strategy)
     mesh, info = as_mesh(mesh_or_path, allow_open=allow_open)
+    build_caches(mesh)  # topology, normals and spatial index up front (the index on a second thread)
     params = make_params(
         mesh,
         layer_height=layer_height,

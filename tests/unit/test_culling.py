@@ -156,3 +156,65 @@ def test_empty_and_tiny_meshes():
     empty = FaceIndex(np.zeros((0, 3)), np.zeros((0, 3), np.int64))
     assert len(empty.near_plane(p)) == 0 and len(empty.between(p, p)) == 0
     assert morton_codes(np.zeros((0, 3)), np.zeros(3), np.ones(3)).shape == (0,)
+
+
+def test_flood_fallback_and_walk_order_give_the_same_set(meshes, monkeypatch):
+    import nuslice.slicing.connectivity as con
+
+    m = meshes["pipe"]
+    lower = Plane(m.bounds.mean(axis=0), [0.0, 0.0, 1.0])
+    upper = lower.offset(5.0)
+    allowed = between_faces(m, lower, upper)
+    seeds = allowed[:3]
+    ref = flood(m, allowed, seeds)
+    assert np.array_equal(np.sort(flood(m, allowed, seeds, sort=False)), ref)
+    monkeypatch.setattr(con, "FLOOD_MAX_ROUNDS", 1)  # force the connected-components path
+    assert np.array_equal(flood(m, allowed, seeds), ref)
+    assert np.array_equal(flood(m, np.concatenate([allowed, allowed[:10]]), seeds), ref)  # repeats
+
+
+def test_sparse_set_helpers(meshes):
+    ix = meshes["collector"].face_index
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        ids = rng.choice(ix.n_faces, size=rng.integers(1, 200), replace=False)
+        query = np.concatenate([rng.integers(0, ix.n_faces, 50), ids[:5], [-1]])
+        assert np.array_equal(ix.isin(query, ids), np.isin(query, ids))
+        pos = ix.local_positions(ids, query)
+        assert np.array_equal(pos >= 0, np.isin(query, ids))
+        assert np.array_equal(ids[pos[pos >= 0]], query[pos >= 0])
+        rep = np.concatenate([ids, ids[: len(ids) // 2]])
+        assert np.array_equal(np.sort(ix.first_occurrences(rep)), np.sort(ids))
+
+
+def test_threads_and_parallel_cache_build_change_nothing(meshes, monkeypatch):
+    import nuslice.slicing.connectivity as con
+    from nuslice.geometry.index import build_caches
+
+    m = meshes["pipe"]
+    fresh = Mesh(m.vertices, m.faces, closed=m.closed)
+    build_caches(fresh, parallel=True)
+    assert np.array_equal(fresh.face_index.block_faces, m.face_index.block_faces)
+    assert np.array_equal(fresh.face_neighbors, m.face_neighbors)
+    lower = Plane(m.bounds.mean(axis=0), [0.1, 0.0, 1.0])
+    upper = Plane(lower.origin + [0, 0, 2.0], [0.0, 0.2, 1.0])
+    seeds = section(m, lower).faces
+    s0, r0 = con.section_and_reach(m, upper, lower, seeds, pad=1e-9)
+    monkeypatch.setenv("NUSLICE_THREADS", "1")
+    monkeypatch.setattr(con, "PARALLEL_MIN_FACES", 0)
+    s1, r1 = con.section_and_reach(m, upper, lower, seeds, pad=1e-9)
+    _assert_same(s0, s1)
+    _assert_same(s0, section(m, upper))
+    assert np.array_equal(np.sort(r0), np.sort(r1))
+    ref = flood(m, between_faces(m, lower, upper, pad=1e-9), seeds)
+    assert np.array_equal(np.sort(r0), ref)
+
+
+def test_mesh_with_index_pickles(meshes):
+    import pickle
+
+    m = meshes["sphere"]
+    m.face_index.isin(np.arange(3), np.arange(2))  # create scratch state
+    m2 = pickle.loads(pickle.dumps(m))
+    p = Plane(m.bounds.mean(axis=0), [0.3, 0.1, 1.0])
+    _assert_same(section(m2, p, faces=m2.face_index.near_plane(p)), section(m, p))

@@ -244,6 +244,23 @@ def _walk(nxt: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     return n, lab, closed, rank
 
 
+def _half_edge_tables() -> tuple[np.ndarray, np.ndarray]:
+    """(8,) int64 each: for a side code (bit j: corner j above), the first half-edge going up / down.
+
+    Half-edge ``k`` runs from corner ``k`` to corner ``k + 1``; it goes up when its
+    start is below and its end above. Codes 0 and 7 (not crossed) map to 0.
+    """
+    up, down = np.zeros(8, np.int64), np.zeros(8, np.int64)
+    for c in range(1, 7):
+        a = [(c >> j) & 1 for j in range(3)]
+        up[c] = next(k for k in range(3) if not a[k] and a[(k + 1) % 3])
+        down[c] = next(k for k in range(3) if a[k] and not a[(k + 1) % 3])
+    return up, down
+
+
+_UP_K, _DOWN_K = _half_edge_tables()
+
+
 def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: float = 0.0) -> Section:
     """Intersect ``mesh`` with ``plane``.
 
@@ -288,27 +305,26 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
         # per face corner: no np.unique over the candidates' vertices; the same
         # elementwise dot as above, so a vertex is classified identically
         above = vertex_dots(mesh.triangles.take(cand, axis=0), plane.normal) >= thr
-    # crossed: the three corners are not all on one side
-    crossing = (above[:, 0] != above[:, 1]) | (above[:, 0] != above[:, 2])
+    # side code of each face, bit j set when corner j is above: 0 and 7 are not crossed
+    code = above[:, 0].view(np.uint8) + 2 * above[:, 1].view(np.uint8) + 4 * above[:, 2].view(np.uint8)
+    crossing = (code != 0) & (code != 7)
     if not crossing.any():
         return Section.empty(plane)
     if cand is None:
         cf = np.flatnonzero(crossing)
-        sa = above[cf]
+        code = code[cf]
     else:
         cf = cand[crossing]
-        sa = above[crossing]
+        code = code[crossing]
         # candidate sets come in any order (blocks of a spatial index): order the
         # crossed faces by id, so the result does not depend on the candidates
         o = np.argsort(cf, kind="stable")
-        cf, sa = cf[o], sa[o]
-    sb = np.roll(sa, -1, axis=1)
-    up_k = np.argmax(~sa & sb, axis=1)
-    down_k = np.argmax(sa & ~sb, axis=1)
-    fe = mesh.face_edges.take(cf, axis=0)
-    r = np.arange(len(cf))
-    up_e = fe[r, up_k]
-    down_e = fe[r, down_k]
+        cf, code = cf[o], code[o]
+    # the up half-edge (below -> above) and the down one of each crossed face, by table
+    fe = mesh.face_edges.take(cf, axis=0).ravel()
+    r3 = 3 * np.arange(len(cf))
+    up_e = fe.take(r3 + _UP_K.take(code))
+    down_e = fe.take(r3 + _DOWN_K.take(code))
     k = len(cf)
 
     # successor: the face whose down edge is my up edge
@@ -329,13 +345,12 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
 
     # structures (loops and chains) are the weak components of the successor graph
     n_struct, lab, is_closed_struct, rank = _walk(nxt)
-    node_order = np.lexsort((-rank, lab))
     counts = np.bincount(lab, minlength=n_struct)
 
     # crossing point of each node's down edge (and, for chain tails, the up edge)
     def edge_points(eids: np.ndarray) -> np.ndarray:
-        ab = mesh.edges[eids]
-        pa, pb = mesh.vertices[ab[:, 0]], mesh.vertices[ab[:, 1]]
+        ab = mesh.edges.take(eids, axis=0)
+        pa, pb = mesh.vertices.take(ab[:, 0], axis=0), mesh.vertices.take(ab[:, 1], axis=0)
         da = (pa - plane.origin) @ plane.normal + bias
         db = (pb - plane.origin) @ plane.normal + bias
         den = da - db
@@ -349,56 +364,61 @@ def section(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, bias: 
     struct_key = np.full(n_struct, np.iinfo(np.int64).max)
     np.minimum.at(struct_key, lab, cf)
     struct_order = np.lexsort((struct_key, ~is_closed_struct))
-    # group node_order by structure
-    st_off = np.concatenate([[0], np.cumsum(counts)])
-    # vectorised gather per structure order
-    by_struct = [node_order[st_off[s] : st_off[s + 1]] for s in struct_order]
-    out_pts, out_f, out_e, out_off, out_closed = [], [], [], [0], []
-    for s, nodes in zip(struct_order, by_struct):
-        closed = bool(is_closed_struct[s])
-        p = pts_all[nodes]
-        f = cf[nodes]
-        e = down_e[nodes]
-        if not closed:
-            tail = nodes[-1]
-            p = np.vstack([p, edge_points(up_e[tail : tail + 1])])
-            f = np.concatenate([f, [-1]])
-            e = np.concatenate([e, [up_e[tail]]])
-        # merge consecutive repeated points: drop a point equal to its successor
-        if closed:
-            same = np.all(p == np.roll(p, -1, axis=0), axis=1)
-        else:
-            same = np.zeros(len(p), bool)
-            same[:-1] = np.all(p[:-1] == p[1:], axis=1)
-        if same.any():
-            keep = ~same
-            if not closed:
-                keep[-1] = True
-            p, f, e = p[keep], f[keep], e[keep]
-        if closed:
-            if len(p) < 3:
-                continue
-            # a sliver (the plane touches a vertex or runs along an edge) encloses no
-            # area: its mean width, area / perimeter, is below the tolerance
-            q = np.roll(p, -1, axis=0)
-            area = 0.5 * abs(float(np.cross(p - p[0], q - p[0]).sum(axis=0) @ plane.normal))
-            perimeter = float(np.linalg.norm(q - p, axis=1).sum())
-            if area <= tiny * perimeter:
-                continue
-        if not closed and len(p) < 2:
-            continue
-        out_pts.append(p)
-        out_f.append(f)
-        out_e.append(e)
-        out_off.append(out_off[-1] + len(p))
-        out_closed.append(closed)
-    if not out_pts:
+    # assemble every structure at once (no Python loop over loops): nodes in output
+    # order, open chains followed by the point on their tail's up edge
+    srank = np.empty(n_struct, np.int64)
+    srank[struct_order] = np.arange(n_struct)
+    seq = np.lexsort((-rank, srank[lab]))
+    closed_s = is_closed_struct[struct_order]  # per output structure
+    cnt = counts[struct_order]
+    P, F, E, S = pts_all[seq], cf[seq], down_e[seq], srank[lab[seq]]
+    if not closed_s.all():
+        open_s = np.flatnonzero(~closed_s)
+        ends = np.cumsum(cnt)[open_s]  # insert after each open chain's last node
+        tails = seq[ends - 1]
+        # one call per chain (open meshes only): a batched product may round differently
+        tail_pts = np.vstack([edge_points(up_e[t : t + 1]) for t in tails])
+        P = np.insert(P, ends, tail_pts, axis=0)
+        F = np.insert(F, ends, -1)
+        E = np.insert(E, ends, up_e[tails])
+        S = np.insert(S, ends, open_s)
+        cnt = cnt + ~closed_s
+    # merge consecutive repeated points: drop a point equal to its successor (cyclic
+    # in a closed loop; an open chain keeps its last point)
+    start = np.cumsum(cnt) - cnt
+    last = start + cnt - 1
+    succ = np.arange(1, len(P) + 1)
+    succ[last] = np.where(closed_s, start, last)
+    keep = ~np.all(P == P[succ], axis=1)
+    keep[last[~closed_s]] = True
+    if not keep.all():
+        P, F, E, S = P[keep], F[keep], E[keep], S[keep]
+        cnt = np.bincount(S, minlength=n_struct)
+        start = np.cumsum(cnt) - cnt
+        last = start + cnt - 1
+        succ = np.arange(1, len(P) + 1)
+        ok = cnt > 0
+        succ[last[ok]] = np.where(closed_s[ok], start[ok], last[ok])
+    valid = np.where(closed_s, cnt >= 3, cnt >= 2)
+    if valid.any() and closed_s[valid].any():
+        # a sliver (the plane touches a vertex or runs along an edge) encloses no
+        # area: its mean width, area / perimeter, is below the tolerance
+        p0 = P[np.minimum(start, len(P) - 1)][S]
+        c = np.cross(P - p0, P[succ] - p0) @ plane.normal
+        area = 0.5 * np.abs(np.bincount(S, weights=c, minlength=n_struct))
+        perimeter = np.bincount(S, weights=np.linalg.norm(P[succ] - P, axis=1), minlength=n_struct)
+        valid &= ~closed_s | (area > tiny * perimeter)
+    if not valid.any():
         return Section.empty(plane)
+    if not valid.all():
+        el = valid[S]
+        P, F, E = P[el], F[el], E[el]
+        cnt = cnt[valid]
     return Section(
         plane,
-        np.concatenate(out_pts),
-        np.asarray(out_off, np.int64),
-        np.concatenate(out_f).astype(np.int64),
-        np.concatenate(out_e).astype(np.int64),
-        np.asarray(out_closed, bool),
+        P,
+        np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64),
+        F.astype(np.int64),
+        E.astype(np.int64),
+        closed_s[valid].astype(bool),
     )

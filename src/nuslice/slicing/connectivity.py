@@ -203,10 +203,13 @@ def reachable_faces(mesh: Mesh, lower: Plane, upper: Plane, seeds: np.ndarray, *
     return flood(mesh, between_faces(mesh, lower, upper, faces=faces, pad=pad), seeds)
 
 
-#: Meshes with at least this many faces compute a trial plane's section and its
-#: wedge walk on two threads (numpy releases the GIL in the large array
-#: operations); below it the hand-over costs more than it saves. The environment
-#: variable ``NUSLICE_THREADS=0`` turns the second thread off.
+#: With ``NUSLICE_THREADS=1`` in the environment, meshes with at least this many
+#: faces compute a trial plane's section on a second thread while this one walks
+#: the wedge (numpy releases the GIL in the large array operations). It is off by
+#: default: on the 2-core benchmark machine the kernels alone overlap (about 25 %
+#: less wall time for sections + wedges of the 4M-face tube), but inside the
+#: slicing loop the hand-over and the GIL between the many small numpy calls ate
+#: the gain (0-5 %, within noise, at 1M and 4M faces); see docs/performance.md.
 PARALLEL_MIN_FACES = 200_000
 
 _pool: ThreadPoolExecutor | None = None
@@ -215,7 +218,7 @@ _pool_lock = threading.Lock()
 
 def _executor() -> ThreadPoolExecutor | None:
     global _pool
-    if os.environ.get("NUSLICE_THREADS", "") == "0":
+    if os.environ.get("NUSLICE_THREADS", "0") != "1":
         return None
     if _pool is None:
         with _pool_lock:
@@ -230,8 +233,9 @@ def section_and_reach(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarr
     Equal to ``section(mesh, plane)`` and ``reachable_faces(mesh, previous, plane,
     seeds, pad=pad)``, each computed only from the candidate faces the mesh's
     :class:`~nuslice.geometry.index.FaceIndex` returns for the plane and for the
-    wedge between the planes. On meshes of ``PARALLEL_MIN_FACES`` faces or more
-    the section runs on a second thread while this one walks the wedge.
+    wedge between the planes. With ``NUSLICE_THREADS=1``, on meshes of
+    ``PARALLEL_MIN_FACES`` faces or more, the section runs on a second thread
+    while this one walks the wedge (same results).
 
     Parameters
     ----------

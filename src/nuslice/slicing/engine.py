@@ -187,6 +187,182 @@ def _centroid_on(plane: Plane, pts: np.ndarray) -> Plane:
 
 
 # ---------------------------------------------------------------------- the loop
+@dataclass(frozen=True)
+class _Front:
+    """The top of the stack: a layer's loops (or the base footprint) and what the next step needs.
+
+    ``plane`` has its origin at the centroid of ``samples``; ``seeds`` are the faces
+    the next layer's wedge walk starts from; ``index`` is the layer (None: base).
+    """
+
+    sec: Section
+    plane: Plane
+    seeds: np.ndarray
+    samples: np.ndarray
+    sample_faces: np.ndarray
+    index: int | None
+
+
+def _front(sec: Section, plane: Plane, seeds: np.ndarray, index: int | None, spacing: float) -> _Front:
+    samples, sfaces = sample_loops(sec, spacing)
+    return _Front(sec, _centroid_on(plane, samples if len(samples) else sec.points), seeds, samples, sfaces, index)
+
+
+class _Stack:
+    """The layer stack being built: layers, the front under each, covered faces, warnings."""
+
+    def __init__(self, mesh: Mesh, params: SliceParams, progress: Progress | None):
+        self.mesh, self.params, self.progress = mesh, params, progress
+        self.eps = SECTION_EPS * mesh.scale
+        self.win = params.window
+        self.base = Plane(params.base_origin, params.base_normal)
+        self.total_area = float(mesh.face_areas.sum())
+        self.layers: list[Layer] = []
+        self.covered = np.zeros(mesh.n_faces, bool)
+        self.warnings: list[str] = []
+        # The footprint on the base plane, taken a hair above it (empty when the part only
+        # touches the plate at a point). The build plate supports everything within reach
+        # of it: the first layer's seeds are all faces that come within max_thickness of
+        # the base plane (a foot that starts a hair above the plate is deposited on it).
+        sec0, _, _ = orient_regions(section(mesh, self.base, bias=-self.eps))
+        d = (mesh.vertices @ self.base.normal - float(self.base.origin @ self.base.normal))[mesh.faces]
+        near = np.flatnonzero((d.max(axis=1) >= -self.eps) & (d.min(axis=1) <= params.max_thickness + self.eps))
+        seeds = np.union1d(near, sec0.faces[sec0.faces >= 0])
+        self.fronts: list[_Front] = [_front(sec0, self.base, seeds, None, params.sampling_distance)]
+
+    # -- bookkeeping
+    def report(self) -> None:
+        if self.progress is not None:
+            a = self.mesh.face_areas[self.covered].sum()
+            self.progress(float(a / self.total_area) if self.total_area > 0 else 1.0, len(self.layers))
+
+    def accept(self, cut: _Cut, plane: Plane, front: _Front, iterations: int, kind: str, step: str) -> None:
+        """Add the layer of ``cut`` (on ``plane``) deposited on ``front``."""
+        top = _front(cut.sec, plane, np.unique(cut.sec.faces[cut.sec.faces >= 0]), len(self.layers), self.params.sampling_distance)
+        self.layers.append(
+            Layer(
+                index=len(self.layers),
+                parent=front.index,
+                plane=top.plane,
+                points=cut.sec.points,
+                offsets=cut.sec.offsets,
+                closed=cut.sec.closed,
+                hole=cut.hole,
+                region=cut.region,
+                thickness=front.plane.signed_distance(cut.sec.points),
+                faces=cut.sec.faces,
+                iterations=iterations,
+                kind=kind,
+                step=step,
+            )
+        )
+        self.fronts.append(top)
+        self.covered[cut.reached] = True
+        self.report()
+
+    def pop(self) -> Layer:
+        """Remove the last layer (its faces stay covered: what replaces it covers them again)."""
+        self.fronts.pop()
+        return self.layers.pop()
+
+    def cut(self, plane: Plane, front: _Front) -> _Cut | None:
+        return _cut(self.mesh, plane, front.plane, front.seeds, self.eps)
+
+    # -- one step
+    def step(self, stepper: Stepper) -> tuple[bool, int]:
+        """Try to add the next layer on the current front: ``(added, corrections spent)``.
+
+        Candidates are tried in order: the stepper's (corrected until the window
+        holds, at most ``max_iterations`` times), then the previous direction at
+        ``layer_height``; with a zero-width window only the latter (exact uniform).
+        """
+        p, front = self.params, self.fronts[-1]
+        n_i = front.plane.normal
+        ctx = StepContext(self.mesh, p, front.plane, front.sec, front.samples, self.mesh.face_normals[front.sample_faces], front.seeds)
+        uniform = Candidate("uniform", n_i, p.layer_height, correctable=False)
+        parallel = Candidate("parallel", n_i, p.layer_height, correctable=False)
+        candidates = [uniform] if p.uniform else [*stepper.propose(ctx), parallel]
+        spent = 0
+        for cand in candidates:
+            trial = Plane(front.plane.origin + cand.height * cand.direction, cand.direction)
+            it = 0
+            while (cut := self.cut(trial, front)) is not None:
+                z = front.plane.signed_distance(cut.sec.points)
+                if self.win.holds(float(z.min()), float(z.max())):
+                    self.accept(cut, trial, front, spent + it, "layer", cand.name)
+                    return True, spent + it
+                if it >= p.max_iterations or not cand.correctable:
+                    break
+                trial = stepper.correct(trial, cut.sec.points, ctx)
+                it += 1
+            spent += it
+        return False, spent
+
+    # -- the end of the stack
+    def remainder(self, front: _Front, reach: float) -> tuple[np.ndarray, float]:
+        """Faces above ``front`` within ``reach`` connected to it, and their highest point above it."""
+        rem = _remainder(self.mesh, front.plane, front.seeds, reach, self.eps)
+        return rem, _height(self.mesh, rem, front.plane)
+
+    def cap(self, front: _Front, t: float, rem: np.ndarray, iterations: int) -> bool:
+        """Close the stack with a plane parallel to ``front`` at height ``t``; False if it cuts nothing."""
+        found = _cap(self.mesh, front.plane, t, front.seeds, self.eps, self.params.layer_height)
+        if found is None:
+            return False
+        cut, plane = found
+        cut.reached = np.union1d(cut.reached, rem)
+        self.accept(cut, plane, front, iterations, "cap", "cap")
+        return True
+
+    def close(self, spent: int, replanned: bool) -> str:
+        """Nothing within reach along the proposed directions: close the stack or step shorter.
+
+        Returns ``"done"``, ``"replanned"`` (the last layer was replaced: go on) or
+        ``"stepped"`` (a shorter parallel layer was added: go on).
+        """
+        p, win, front = self.params, self.win, self.fronts[-1]
+        lo, hi = p.min_thickness - win.tol, p.max_thickness + win.tol
+        rem, t = self.remainder(front, hi)
+        if t <= CAP_RTOL * p.layer_height:
+            self.covered[rem] = True
+            return "done"
+        if t <= hi:
+            if t < lo and self.layers and self.layers[-1].kind == "layer":
+                # too thin for a cap of its own: redo the last layer with what is above it
+                below = self.fronts[-2]
+                b_rem, t_b = self.remainder(below, 2 * p.max_thickness + win.tol)
+                half = 0.5 * t_b
+                if not replanned and t_b > hi and lo <= half <= hi:
+                    # too thick for one bead: share it evenly over two layers
+                    plane = below.plane.offset(half)
+                    cut = self.cut(plane, below)
+                    if cut is not None:
+                        last = self.pop()
+                        self.accept(cut, plane, below, spent + last.iterations, "layer", "parallel")
+                        return "replanned"
+                if lo <= t_b <= hi:
+                    last = self.layers[-1]
+                    found = _cap(self.mesh, below.plane, t_b, below.seeds, self.eps, p.layer_height)
+                    if found is not None:
+                        self.pop()
+                        cut, plane = found
+                        cut.reached = np.union1d(cut.reached, b_rem)
+                        self.accept(cut, plane, below, spent + last.iterations, "cap", "cap")
+                        self.covered[rem] = True
+                        return "done"
+            if self.cap(front, t, rem, spent):
+                if t < lo:
+                    self.warnings.append(f"layer {len(self.layers) - 1} (the cap) is {t:.3g} mm thick, below min_thickness")
+                return "done"
+        for h in np.linspace(p.layer_height, p.min_thickness, 5)[1:]:
+            plane = front.plane.offset(float(h))
+            cut = self.cut(plane, front)
+            if cut is not None:
+                self.accept(cut, plane, front, spent, "layer", "parallel")
+                return "stepped"
+        return "done"
+
+
 def slice_prepared(
     mesh: Mesh,
     params: SliceParams,
@@ -205,178 +381,35 @@ def slice_prepared(
     previous direction, closes the stack and reports what was not reached.
     """
     t0 = time.perf_counter()
-    eps = SECTION_EPS * mesh.scale
-    H = params.layer_height
-    win = params.window
-    base = Plane(params.base_origin, params.base_normal)
-    total_area = float(mesh.face_areas.sum())
-    warnings: list[str] = []
-
-    # the footprint on the base plane (empty when the part only touches it at a point:
-    # the first layer then grows from the faces near the plate, see base_seeds)
-    sec0 = section(mesh, base, bias=-eps)
-    sec0, _, _ = orient_regions(sec0)
-    covered = np.zeros(mesh.n_faces, bool)
-    # faces wholly below the base plane are never sliced
-    layers: list[Layer] = []
-    front_sec = sec0
-    front_plane = base
-    # The build plate supports everything within reach of it: the first layer's seeds
-    # are all faces that come within max_thickness of the base plane (a foot that
-    # starts a hair above the plate is deposited on it), not only the base section's.
-    dbase = (mesh.vertices @ base.normal - float(base.origin @ base.normal))[mesh.faces]
-    near_base = np.flatnonzero((dbase.max(axis=1) >= -eps) & (dbase.min(axis=1) <= params.max_thickness + eps))
-    base_seeds = np.union1d(near_base, sec0.faces[sec0.faces >= 0])
-    # the section under each layer with its plane and seed faces, base first
-    fronts: list[tuple[Section, Plane, np.ndarray]] = [(sec0, base, base_seeds)]
-    parent: int | None = None
-
-    def report():
-        if progress is not None:
-            progress(float(mesh.face_areas[covered].sum() / total_area) if total_area > 0 else 1.0, len(layers))
-
-    def accept(cut: _Cut, plane: Plane, previous: Plane, iterations: int, kind: str, step: str) -> None:
-        nonlocal front_sec, front_plane, parent
-        pts, _ = sample_loops(cut.sec, params.sampling_distance)
-        top = _centroid_on(plane, pts if len(pts) else cut.sec.points)
-        th = previous.signed_distance(cut.sec.points)
-        layer = Layer(
-            index=len(layers),
-            parent=parent,
-            plane=top,
-            points=cut.sec.points,
-            offsets=cut.sec.offsets,
-            closed=cut.sec.closed,
-            hole=cut.hole,
-            region=cut.region,
-            thickness=th,
-            faces=cut.sec.faces,
-            iterations=iterations,
-            kind=kind,
-            step=step,
-        )
-        layers.append(layer)
-        fronts.append((cut.sec, top, np.unique(cut.sec.faces[cut.sec.faces >= 0])))
-        covered[cut.reached] = True
-        front_sec, front_plane, parent = cut.sec, top, layer.index
-        report()
-
+    stack = _Stack(mesh, params, progress)
     stepper = stepper or GaussFitStepper()
-    replanned = False  # the end of the stack was re-planned once already
+    replanned = False  # the end of the stack is re-planned at most once
     while True:
-        if len(layers) >= params.max_layers:
-            warnings.append(f"stopped after {params.max_layers} layers (the limit for this part)")
-            log.warning(warnings[-1])
+        if len(stack.layers) >= params.max_layers:
+            stack.warnings.append(f"stopped after {params.max_layers} layers (the limit for this part)")
+            log.warning(stack.warnings[-1])
             break
-        samples, sfaces = sample_loops(front_sec, params.sampling_distance)
-        prev = _centroid_on(front_plane, samples if len(samples) else front_sec.points)
-        n_i = prev.normal
-        seeds = fronts[-1][2]
-        ctx = StepContext(mesh, params, prev, front_sec, samples, mesh.face_normals[sfaces], seeds)
-        if params.uniform:
-            candidates = [Candidate("uniform", n_i, H, correctable=False)]
-        else:
-            candidates = list(stepper.propose(ctx))
-            candidates.append(Candidate("parallel", n_i, H, correctable=False))
-        done = False
-        spent = 0
-        for cand in candidates:
-            trial = Plane(prev.origin + cand.height * cand.direction, cand.direction)
-            it = 0
-            while True:
-                cut = _cut(mesh, trial, prev, seeds, eps)
-                if cut is None:
-                    break
-                z = prev.signed_distance(cut.sec.points)
-                if win.holds(float(z.min()), float(z.max())):
-                    accept(cut, trial, prev, spent + it, "layer", cand.name)
-                    done = True
-                    break
-                if it >= params.max_iterations or not cand.correctable:
-                    break
-                trial = stepper.correct(trial, cut.sec.points, ctx)
-                it += 1
-            spent += it
-            if done:
-                break
-        if done:
+        added, spent = stack.step(stepper)
+        if added:
             continue
-        # nothing within reach along the chosen directions: close the stack or step shorter
-        rem = _remainder(mesh, prev, seeds, params.max_thickness + win.tol, eps)
-        t_rem = _height(mesh, rem, prev)
-        if t_rem <= CAP_RTOL * H:
-            covered[rem] = True
+        outcome = stack.close(spent, replanned)
+        if outcome == "done":
             break
-        if t_rem <= params.max_thickness + win.tol:
-            if t_rem < params.min_thickness - win.tol and layers and layers[-1].kind == "layer":
-                # too thin for a cap of its own: merge it with the last layer if the
-                # result stays within max_thickness over the last layer's parent
-                last = layers[-1]
-                below = fronts[-2]
-                b_samples, _ = sample_loops(below[0], params.sampling_distance)
-                b_prev = _centroid_on(below[1], b_samples if len(b_samples) else below[0].points)
-                b_seeds = below[2]
-                b_rem = _remainder(mesh, b_prev, b_seeds, 2 * params.max_thickness + win.tol, eps)
-                t_b = _height(mesh, b_rem, b_prev)
-                half = 0.5 * t_b
-                if (
-                    not replanned
-                    and t_b > params.max_thickness + win.tol
-                    and params.min_thickness - win.tol <= half <= params.max_thickness + win.tol
-                ):
-                    # too thick to merge: share what is left over the last two layers
-                    plane = b_prev.offset(half)
-                    cut = _cut(mesh, plane, b_prev, b_seeds, eps)
-                    if cut is not None:
-                        layers.pop()
-                        fronts.pop()
-                        front_sec, front_plane, parent = below[0], below[1], last.parent
-                        accept(cut, plane, b_prev, spent + last.iterations, "layer", "parallel")
-                        replanned = True
-                        continue
-                if params.min_thickness - win.tol <= t_b <= params.max_thickness + win.tol:
-                    cap = _cap(mesh, b_prev, t_b, b_seeds, eps, H)
-                    if cap is not None:
-                        layers.pop()
-                        fronts.pop()
-                        front_sec, front_plane, parent = below[0], below[1], last.parent
-                        cap[0].reached = np.union1d(cap[0].reached, b_rem)
-                        accept(cap[0], cap[1], b_prev, spent + last.iterations, "cap", "cap")
-                        covered[rem] = True
-                        break
-            cap = _cap(mesh, prev, t_rem, seeds, eps, H)
-            if cap is not None:
-                cap[0].reached = np.union1d(cap[0].reached, rem)
-                accept(cap[0], cap[1], prev, spent, "cap", "cap")
-                if t_rem < params.min_thickness - win.tol:
-                    warnings.append(
-                        f"layer {len(layers) - 1} (the cap) is {t_rem:.3g} mm thick, below min_thickness"
-                    )
-                break
-        stepped = False
-        for t in np.linspace(H, params.min_thickness, 5)[1:]:
-            plane = prev.offset(float(t))
-            cut = _cut(mesh, plane, prev, seeds, eps)
-            if cut is not None:
-                accept(cut, plane, prev, spent, "layer", "parallel")
-                stepped = True
-                break
-        if not stepped:
-            break
+        replanned = replanned or outcome == "replanned"
 
-    unreached = unreached_regions(mesh, covered, base=base, layers=layers)
-    elapsed = time.perf_counter() - t0
-    summary = _summary(layers, unreached, mesh, covered, elapsed, warnings, strategy)
-    report()
+    layers = stack.layers
+    unreached = unreached_regions(mesh, stack.covered, base=stack.base, layers=layers)
+    summary = _summary(layers, unreached, mesh, stack.covered, time.perf_counter() - t0, stack.warnings, strategy)
+    stack.report()
     return SliceResult(
         layers=tuple(layers),
         unreached=tuple(unreached),
         params={**params.to_dict(), "strategy": strategy},
         input=dict(input_info),
         summary=summary,
-        base=base,
+        base=stack.base,
         mesh=mesh,
-        covered=covered,
+        covered=stack.covered,
     )
 
 
@@ -457,13 +490,29 @@ def _height(mesh: Mesh, faces: np.ndarray, plane: Plane) -> float:
 
 
 def _cap(mesh: Mesh, prev: Plane, t: float, seeds: np.ndarray, pad: float, H: float):
-    """The cap plane parallel to ``prev`` through the highest remaining point, and its cut."""
-    for back in (0.0, CAP_RTOL * H * 0.5, 1e-3 * t):
-        plane = prev.offset(t - back)
-        cut = _cut(mesh, plane, prev, seeds, pad)
-        if cut is not None:
-            return cut, plane
-    return None
+    """The cap plane parallel to ``prev`` at the highest remaining point, and its cut.
+
+    Exactly at that point the plane may only touch the part (a sliver round one
+    vertex, decided by rounding) where half the cap tolerance lower it cuts the real
+    outline of the top. The exact plane is kept when its loops enclose at least half
+    the area of the lower one (a flat top parallel to the layers: the top face
+    itself), the lower one otherwise.
+    """
+    from ..geometry.regions import signed_areas
+
+    def area(cut):
+        return float(np.abs(signed_areas(cut.sec)).sum())
+
+    exact = prev.offset(t)
+    lower = prev.offset(t - 0.5 * CAP_RTOL * H)
+    c_exact, c_lower = _cut(mesh, exact, prev, seeds, pad), _cut(mesh, lower, prev, seeds, pad)
+    if c_exact is not None and (c_lower is None or area(c_exact) >= 0.5 * area(c_lower)):
+        return c_exact, exact
+    if c_lower is not None:
+        return c_lower, lower
+    plane = prev.offset(t - 1e-3 * t)
+    cut = _cut(mesh, plane, prev, seeds, pad)
+    return None if cut is None else (cut, plane)
 
 
 def _remainder(mesh: Mesh, prev: Plane, seeds: np.ndarray, reach: float, pad: float) -> np.ndarray:

@@ -3,6 +3,7 @@
 
 Builds bent-tube parts of about 10k, 100k, 1M and 4M triangles
 (:func:`nuslice.examples.bent_pipe`) and a real mesh from ``/work/shared/data/``
+(``../shared/data/`` beside the repository, or ``$NUSLICE_DATA``)
 subdivided with trimesh, and measures, as medians over ``--repeat`` runs:
 
 * ``prepare``     -- cleaning a trimesh into a :class:`nuslice.Mesh` (``prepare_mesh``)
@@ -11,6 +12,7 @@ subdivided with trimesh, and measures, as medians over ``--repeat`` runs:
 * ``uniform``     -- ``slice_mesh(H=2, [2, 2])``
 * ``nonuniform``  -- ``slice_mesh(H=2, [1, 3])``
 * ``uniform_same_count`` -- uniform slicing with as many layers as the non-uniform run
+* ``metrics``     -- the part metrics of the non-uniform result (facet assignment, overhang, cusp)
 * ``write``       -- writing the layers file of the non-uniform result
 * ``trimesh``     -- ``trimesh.Trimesh.section_multiplane`` on the uniform run's planes
 
@@ -51,7 +53,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("NUSLICE_DATA", "/work/shared/data"))
+DATA = Path(os.environ.get("NUSLICE_DATA", ROOT.parent / "shared" / "data"))
 REAL_FILE = "branches_16_closed_mid_res.stl"
 REAL_SUBDIVISIONS = 2  # 50k -> 800k faces
 
@@ -221,6 +223,15 @@ def _uniform_same(ctx: Ctx) -> dict:
     return out
 
 
+@stage("metrics")
+def _metrics(ctx: Ctx) -> dict:
+    from nuslice.metrics import part_metrics
+
+    r = ctx.results["nonuniform"]
+    times, pm = timed(lambda: part_metrics(r, ctx.mesh), ctx.repeat)
+    return summary(times, support_area_mm2=pm.support_area_mm2, cusp_mean=pm.cusp_mean)
+
+
 @stage("write")
 def _write(ctx: Ctx) -> dict:
     r = ctx.results["nonuniform"]
@@ -362,6 +373,7 @@ COLUMNS = [
     ("lay", ("nonuniform", "layers"), "{:>4}", None),
     ("u=n s", ("uniform_same_count", "median_s"), "{:>7.3f}", 1),
     ("nu/u=n", ("uniform_same_count", "nonuniform_over_uniform"), "{:>7.2f}", 1),
+    ("metr s", ("metrics", "median_s"), "{:>7.3f}", 1),
     ("write s", ("write", "median_s"), "{:>8.3f}", 1),
     ("peak MB", None, "{:>8.0f}", None),
 ]

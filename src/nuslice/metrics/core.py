@@ -225,12 +225,15 @@ def assign_facets(result, mesh, *, tol: float | None = None) -> np.ndarray:
     c = mesh.face_centroids
     f = mesh.face_normals
     out = np.full(mesh.n_faces, -1, dtype=np.int64)
-    todo = np.arange(mesh.n_faces)
     parents = _parent_planes(result)
+    index = mesh.face_index
     for k, layer in enumerate(result.layers):
-        if len(todo) == 0:
-            break
         K, P = layer.plane, parents[k]
+        # only faces near the slab (a superset from the spatial index), not yet assigned
+        todo = np.unique(index.between(P, K, pad=tol))
+        todo = todo[out[todo] < 0]
+        if len(todo) == 0:
+            continue
         pts = layer.points
         if layer.parent is not None:
             pts = np.concatenate([pts, result.layers[layer.parent].points])
@@ -248,7 +251,6 @@ def assign_facets(result, mesh, *, tol: float | None = None) -> np.ndarray:
         top_ok = np.where(up, dk <= tol, dk < -tol)
         inside = box & (dp >= -tol) & top_ok
         out[todo[inside]] = k
-        todo = todo[~inside]
     return out
 
 

@@ -49,7 +49,7 @@ def test_inverted_mesh_is_fixed():
 
 @pytest.mark.parametrize(
     "content,msg",
-    [(b"", "empty"), (b"solid x\nendsolid x\n", "no triangles"), (b"\x00\x01garbage" * 10, "")],
+    [(b"", "empty"), (b"solid x\nendsolid x\n", "no triangles"), (b"\x00\x01garbage" * 10, "bad.stl")],
 )
 def test_broken_files_raise_mesh_error(tmp_path, content, msg):
     p = tmp_path / "bad.stl"

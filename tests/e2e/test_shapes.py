@@ -210,7 +210,7 @@ def test_hanging_leg_is_unreached(window):
     assert lo[2] == pytest.approx(20.0, abs=1e-6)
     assert 38.0 <= hi[2] <= 45.0
     assert 800.0 < u["area_mm2"] < 1200.0
-    assert "reason" in u and u["reason"]
+    assert u["reason"].startswith("hangs below")  # attached to the arm, passed by the stack
     c = np.array(u["centroid"])
     assert 30 < c[0] < 40 and 20 < c[2] < 45
     assert sum(x["area_mm2"] for x in r.unreached) < 1200.0

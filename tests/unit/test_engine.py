@@ -127,6 +127,8 @@ def test_island_starting_above_a_plane_is_reported():
     u = r.unreached[0]
     assert u["area_mm2"] == pytest.approx(600.0)
     assert np.allclose(u["centroid"], [40, 0, 20], atol=1e-6)
+    assert u["reason"].startswith("a separate body")
+    assert u["bounds"] == [[35.0, -5.0, 15.0], [45.0, 5.0, 25.0]]
     assert all(l.n_loops == 1 for l in r.layers)
 
 

@@ -114,8 +114,14 @@ def print_summary(result, *, title: str = "nuslice") -> None:
     t.add_row("surface covered", f"{100 * s['covered_fraction']:.2f} %")
     t.add_row("time", f"{s['time_s']:.2f} s")
     Console().print(t)
+    err = Console(stderr=True)
     for w in s.get("warnings", []):
-        Console(stderr=True).print(f"[yellow]warning:[/] {w}")
+        err.print(f"[yellow]warning:[/] {w}")
+    for u in result.unreached[:5]:
+        c = ", ".join(f"{x:.1f}" for x in u["centroid"])
+        err.print(f"[yellow]not sliced:[/] {u['area_mm2']:.1f} mm² around ({c}): {u['reason']}")
+    if len(result.unreached) > 5:
+        err.print(f"[yellow]not sliced:[/] {len(result.unreached) - 5} more regions (see 'unreached' in the layers file)")
 
 
 def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bool = False, strategy: str = "gauss-fit", **kw):

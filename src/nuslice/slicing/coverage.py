@@ -78,10 +78,19 @@ def unreached_regions(mesh: Mesh, covered: np.ndarray, *, base: Plane, layers) -
     np.logical_and.at(below, lab, dmax.max(axis=1) <= 0)
     last = layers[-1].plane if layers else base
     beyond = last.signed_distance(cen) > 0
+    # does the region share an edge with the sliced surface, or is it a body of its own?
+    nb = mesh.face_neighbors[faces]
+    touches = np.zeros(n, bool)
+    np.logical_or.at(touches, lab, ((nb >= 0) & covered[np.maximum(nb, 0)]).any(axis=1))
     out = []
     for c in np.argsort(-areas):
         if below[c]:
             reason = "below the base plane: the part extends under the support plane"
+        elif not touches[c]:
+            reason = (
+                "a separate body: its surface does not touch the sliced part, so the stack would have "
+                "to start it in mid-air (it starts above a layer plane)"
+            )
         elif beyond[c]:
             reason = (
                 "beyond the last layer: the stack ended before reaching it (a branch that split off "
@@ -89,8 +98,8 @@ def unreached_regions(mesh: Mesh, covered: np.ndarray, *, base: Plane, layers) -
             )
         else:
             reason = (
-                "not reached by the layer stack: it starts above a layer plane, hangs below one, "
-                "or splits off from the region being sliced"
+                "hangs below or splits off from the sliced region: the stack passed it without "
+                "reaching it (an overhang that needs support or a build direction of its own)"
             )
         out.append(
             {

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 
 from .geometry.index import build_caches
 from .geometry.mesh import Mesh
@@ -22,8 +23,19 @@ def as_mesh(mesh_or_path, *, allow_open: bool = False) -> tuple[Mesh, dict]:
         return load_mesh(mesh_or_path, allow_open=allow_open)
     if isinstance(mesh_or_path, Mesh):
         m = mesh_or_path
-        if not m.closed and not allow_open:
-            raise ValueError("the mesh is not closed; pass allow_open=True to slice it as an open surface")
+        if m.n_faces == 0:
+            raise ValueError("the mesh has no triangles")
+        if not np.all(np.isfinite(m.vertices)):
+            raise ValueError("the mesh has vertices with NaN or infinite coordinates")
+        # a Mesh built by hand is checked, not trusted: closed means every edge has two faces
+        closed = m.closed and bool(np.all(m.edge_face_count == 2))
+        if not closed and not allow_open:
+            raise ValueError(
+                f"the mesh is not closed ({m.boundary_edge_count} boundary edges); pass allow_open=True "
+                "to slice it as an open surface"
+            )
+        if closed != m.closed:
+            m = Mesh(m.vertices, m.faces, closed=closed)
     else:
         m = prepare_mesh(mesh_or_path, allow_open=allow_open)
     h = m.content_sha256  # cached on the frozen mesh: re-slicing a loaded mesh does not re-hash it

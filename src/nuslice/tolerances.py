@@ -7,10 +7,11 @@ millimetres and the same part in metres behave alike.
 Attributes
 ----------
 SECTION_EPS : float
-    Relative offset (times ``scale``) by which a layer plane is moved towards the
-    material before sectioning, so that a face lying exactly on the plane (a flat
-    top, a flange face) belongs to the layer below it. 1e-9 keeps every point within
-    far less than the 1e-6 * scale "on the plane" bound.
+    Relative offset (times ``scale``) by which the base plane is moved into the part
+    before its section is taken (so a flat bottom lying on the plate gives its
+    outline), and the padding of the "between two planes" face test. Layer planes
+    themselves are sectioned exactly: the half-open tie rule already puts a face
+    lying in a layer plane with the material below it.
 THICKNESS_RTOL : float
     A layer is accepted when its local thickness lies in
     ``[min_thickness - THICKNESS_RTOL * layer_height, max_thickness + THICKNESS_RTOL * layer_height]``.

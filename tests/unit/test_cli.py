@@ -85,3 +85,15 @@ def test_output_is_a_folder(tmp_path, part, capsys):
     err = capsys.readouterr().err
     assert "is a folder" in err and len(err.strip().splitlines()) == 1
     assert [p.name for p in tmp_path.iterdir()] == ["cyl.stl"]
+
+
+def test_output_must_not_be_the_input(part, capsys):
+    assert main(["-q", "slice", str(part), "-o", str(part), "-H", "2", "-A", "1", "-B", "3"]) == 2
+    assert "is the input mesh itself" in capsys.readouterr().err
+    assert part.read_bytes()[:5] != b'{"for'  # the mesh is untouched
+
+
+def test_demo_unknown_part_writes_nothing(tmp_path, capsys):
+    assert main(["-q", "demo", "--part", "nope", "-o", str(tmp_path / "d")]) == 2
+    assert "unknown example" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()

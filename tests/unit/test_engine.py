@@ -149,3 +149,17 @@ def test_island_starting_above_a_plane_is_reported():
 def test_bad_parameters_raise_value_error(kw, msg):
     with pytest.raises(ValueError, match=msg):
         nuslice.slice_mesh(cube(), **kw)
+
+
+def test_hand_built_mesh_is_checked_not_trusted():
+    from nuslice.geometry import Mesh
+
+    tm = trimesh.creation.box(extents=(10, 10, 10))
+    with pytest.raises(ValueError, match="not closed"):
+        nuslice.slice_mesh(Mesh(tm.vertices, tm.faces[:10]), layer_height=2, min_thickness=1, max_thickness=3)
+    with pytest.raises(ValueError, match="no triangles"):
+        nuslice.slice_mesh(Mesh(np.zeros((0, 3)), np.zeros((0, 3), int)), layer_height=2, min_thickness=1, max_thickness=3)
+    with pytest.raises(ValueError, match="zero vector"):
+        nuslice.slice_mesh(tm, layer_height=2, min_thickness=1, max_thickness=3, base_normal=(0, 0, 0))
+    r = nuslice.slice_mesh(tm, layer_height=2, min_thickness=1, max_thickness=3, base_normal=(1e308, 1e308, 0))
+    assert np.allclose(r.base.normal, [2**-0.5, 2**-0.5, 0])

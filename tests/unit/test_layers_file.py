@@ -67,3 +67,25 @@ def test_atomic_write_leaves_old_file_on_failure(tmp_path, monkeypatch):
         atomic_write_text(p, "new")
     assert p.read_text() == "old"
     assert [f.name for f in tmp_path.iterdir()] == ["out.json"]
+
+
+@pytest.mark.parametrize(
+    "damage,msg",
+    [
+        (lambda d: d.update(layers=["x"]), "must be an object"),
+        (lambda d: d.update(layers={}), "must be a list"),
+        (lambda d: d["layers"][2].update(parent=99), "not an earlier layer"),
+        (lambda d: d["layers"][1]["loops"][0].update(thickness=[1, 2]), "thickness values"),
+        (lambda d: d["layers"][1]["loops"][0].update(points=[[0, 0]]), "triples"),
+        (lambda d: d["layers"][1].pop("normal"), "normal"),
+    ],
+)
+def test_damaged_files_are_one_clear_error(tmp_path, result, damage, msg):
+    p = tmp_path / "r.layers.json"
+    result.save(p)
+    d = json.loads(p.read_text())
+    damage(d)
+    p.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match=msg) as exc:
+        nuslice.load_layers(p)
+    assert "damaged layers file" in str(exc.value)

@@ -143,6 +143,9 @@ def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bo
 # ------------------------------------------------------------------ commands
 def cmd_slice(args) -> int:
     out = Path(args.output)
+    src = Path(args.input)
+    if src.exists() and out.exists() and out.resolve() == src.resolve():
+        raise CliError(f"-o {out} is the input mesh itself; give the layers file another name")
     if out.is_dir():
         raise CliError(f"-o {out} is a folder; give the layers file's name, e.g. {out / 'part.layers.json'}")
     if not out.parent.exists() and str(out.parent):
@@ -169,9 +172,11 @@ def cmd_slice(args) -> int:
 def cmd_demo(args) -> int:
     from .. import examples
 
-    folder = Path(args.output_dir)
-    folder.mkdir(parents=True, exist_ok=True)
     examples.get(args.part)  # a clear error for an unknown part, before anything is written
+    folder = Path(args.output_dir)
+    if folder.exists() and not folder.is_dir():
+        raise CliError(f"-o {folder} is a file, not a folder")
+    folder.mkdir(parents=True, exist_ok=True)
     out = folder / f"{args.part}.layers.json"
     result = _slice_to_file(
         f"example:{args.part}", out, quiet=args.quiet, label=args.part, layer_height=2.0, min_thickness=1.0, max_thickness=3.0

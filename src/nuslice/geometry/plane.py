@@ -20,10 +20,11 @@ def unit(v, *, name: str = "vector") -> np.ndarray:
     a = np.asarray(v, dtype=np.float64).reshape(-1)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be three finite numbers, got {v!r}")
-    n = float(np.linalg.norm(a))
-    if n == 0.0:
+    big = float(np.abs(a).max())
+    if big == 0.0:
         raise ValueError(f"{name} must not be the zero vector")
-    return a / n
+    a = a / big  # scale first: no overflow for huge components
+    return a / float(np.linalg.norm(a))
 
 
 def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

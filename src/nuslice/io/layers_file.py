@@ -56,11 +56,16 @@ def load_layers(path):
         raise ValueError(f"layers file not found: {p}")
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ValueError(f"{p} is not a JSON layers file: {exc}") from None
     if not isinstance(data, dict):
         raise ValueError(f"{p} is not a nuslice layers file")
     try:
         return SliceResult.from_dict(data)
-    except (KeyError, TypeError, IndexError) as exc:
-        raise ValueError(f"{p} is a damaged layers file: missing or wrong field {exc}") from None
+    except ValueError as exc:
+        msg = str(exc)
+        if msg.startswith(("not a nuslice layers file", "unsupported layers file version")):
+            raise ValueError(f"{p}: {msg}") from None
+        raise ValueError(f"{p} is a damaged layers file: {msg}") from None
+    except (KeyError, TypeError, IndexError, AttributeError, RecursionError) as exc:
+        raise ValueError(f"{p} is a damaged layers file: missing or wrong field {exc!r}") from None

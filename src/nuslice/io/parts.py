@@ -90,19 +90,23 @@ def mesh_for_layers(result, layers_path=None, *, mesh=None, allow_open: bool = T
     recorded = result.input.get("file")
     if not recorded:
         raise ValueError("the layers file does not name its mesh (it was sliced from an in-memory mesh); give it with --mesh")
-    if not str(recorded).startswith(EXAMPLE_PREFIX):
+    if str(recorded).startswith(EXAMPLE_PREFIX):
+        candidates = [str(recorded)]
+    else:
+        # as recorded (relative to where it was sliced from), then beside the layers file
         p = Path(recorded)
-        if not p.is_file() and not p.is_absolute() and layers_path is not None:
-            q = Path(layers_path).parent / p
-            if q.is_file():
-                p = q
-        if not p.is_file():
+        paths = [p] if p.is_absolute() or layers_path is None else [p, Path(layers_path).parent / p]
+        candidates = [str(q) for q in dict.fromkeys(paths) if q.is_file()]
+        if not candidates:
             raise ValueError(f"the mesh named in the layers file was not found: {recorded}; give it with --mesh")
-        recorded = str(p)
-    m, info = load_part(recorded, allow_open=allow_open)
-    if want and info.get("sha256") != want:
-        raise ValueError(
-            f"{recorded} has changed since it was sliced (sha256 {info.get('sha256', '')[:12]}... "
-            f"!= {str(want)[:12]}... in the layers file); give the original mesh with --mesh"
-        )
-    return m, None
+    first = None
+    for c in candidates:
+        m, info = load_part(c, allow_open=allow_open)
+        if not want or info.get("sha256") == want:
+            return m, None
+        first = first or (c, info)
+    c, info = first
+    raise ValueError(
+        f"{c} has changed since it was sliced (sha256 {info.get('sha256', '')[:12]}... "
+        f"!= {str(want)[:12]}... in the layers file); give the original mesh with --mesh"
+    )

@@ -53,7 +53,9 @@ class Layer:
         highest remaining point so that nothing is left above it.
     step : str
         How the plane was found: ``"fit"`` (Gauss-map direction), ``"fit-line"``
-        (ill-conditioned fit completed from the previous direction), ``"uniform"``
+        (ill-conditioned fit completed from the previous direction), ``"fit-point"``
+        (all normals alike) or ``"fit-empty"`` (too few samples, e.g. a first layer
+        grown from a point contact): the previous direction was kept, ``"uniform"``
         (zero-width window), ``"parallel"`` (fallback to the previous direction),
         ``"cap"``, or the name of another strategy.
     """
@@ -136,10 +138,22 @@ class Layer:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Layer":
+        """Read one layer object of the layers file (``ValueError`` when it is malformed)."""
+        if not isinstance(d, dict):
+            raise ValueError(f"a layer must be an object, got {type(d).__name__}")
         loops = d.get("loops", [])
-        pts = [np.asarray(lp["points"], dtype=float).reshape(-1, 3) for lp in loops]
+        if not isinstance(loops, list) or not all(isinstance(lp, dict) for lp in loops):
+            raise ValueError(f"layer {d.get('index')}: 'loops' must be a list of objects")
+        pts = []
+        for lp in loops:
+            a = np.asarray(lp["points"], dtype=float)
+            if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
+                raise ValueError(f"layer {d.get('index')}: loop points must be finite [x, y, z] triples")
+            pts.append(a)
         counts = [len(p) for p in pts]
-        th = [np.asarray(lp.get("thickness", [np.nan] * len(p)), dtype=float) for lp, p in zip(loops, pts)]
+        th = [np.asarray(lp.get("thickness", [np.nan] * len(p)), dtype=float).reshape(-1) for lp, p in zip(loops, pts)]
+        if any(len(t) != len(p) for t, p in zip(th, pts)):
+            raise ValueError(f"layer {d.get('index')}: a loop has {sum(map(len, th))} thickness values for {sum(counts)} points")
         return cls(
             index=int(d["index"]),
             parent=None if d.get("parent") is None else int(d["parent"]),
@@ -241,8 +255,17 @@ class SliceResult:
             raise ValueError(f"unsupported layers file version {d.get('version')!r} (this nuslice reads version {VERSION})")
         params = d.get("params", {})
         base = d.get("base") or {"origin": params.get("base_origin"), "normal": params.get("base_normal")}
+        raw = d.get("layers", [])
+        if not isinstance(raw, list):
+            raise ValueError("'layers' must be a list")
+        layers = tuple(Layer.from_dict(l) for l in raw)
+        for i, l in enumerate(layers):
+            if l.index != i:
+                raise ValueError(f"layer {i} has index {l.index}; layers must be in build order")
+            if l.parent is not None and not 0 <= l.parent < i:
+                raise ValueError(f"layer {i} names parent {l.parent}, which is not an earlier layer")
         return cls(
-            layers=tuple(Layer.from_dict(l) for l in d.get("layers", [])),
+            layers=layers,
             unreached=tuple(d.get("unreached", [])),
             params=dict(params),
             input=dict(d.get("input", {})),

@@ -83,3 +83,40 @@ def test_open_mesh_refused_unless_allowed():
         prepare_mesh(tm)
     m = prepare_mesh(tm, allow_open=True)
     assert not m.closed
+
+
+def test_overlapping_shells_are_merged_cavities_kept():
+    a = trimesh.creation.box(extents=(10, 10, 10)).apply_translation([5, 5, 5])
+    b = trimesh.creation.box(extents=(10, 10, 10)).apply_translation([10, 10, 8])
+    m = prepare_mesh(trimesh.util.concatenate([a, b]))
+    tm = m.to_trimesh()
+    assert m.closed and tm.is_watertight
+    assert tm.volume == pytest.approx(2000 - 5 * 5 * 7)  # the union, overlap counted once
+    # a solid with an inward-wound cavity is one part as it is
+    outer = trimesh.creation.box(extents=(30, 30, 30))
+    cav = trimesh.creation.icosphere(subdivisions=2, radius=8)
+    cav.invert()
+    m2 = prepare_mesh(trimesh.util.concatenate([outer, cav]))
+    assert m2.n_faces == len(outer.faces) + len(cav.faces)
+    # two bodies apart stay two bodies
+    far = trimesh.creation.box(extents=(10, 10, 10)).apply_translation([50, 0, 0])
+    m3 = prepare_mesh(trimesh.util.concatenate([a, far]))
+    assert m3.n_faces == 24
+
+
+def test_units_in_the_file_are_converted(tmp_path):
+    box = trimesh.creation.box(extents=(0.2, 0.1, 0.05))  # metres, as glTF says
+    p = tmp_path / "part.glb"
+    box.export(p)
+    m, _ = load_mesh(p)
+    assert np.allclose(m.bounds[1] - m.bounds[0], [200, 100, 50], atol=1e-3)
+
+
+def test_zero_area_face_that_closes_the_mesh_is_kept():
+    # a square pyramid whose base has a vertex on an edge: the zero-area face (0, 4, 1) closes it
+    v = np.array([[0, 0, 0], [10, 0, 0], [10, 10, 0], [0, 10, 0], [5, 0, 0], [5, 5, 10]], float)
+    f = np.array([[0, 3, 2], [0, 2, 4], [4, 2, 1], [0, 1, 5], [1, 2, 5], [2, 3, 5], [3, 0, 5], [0, 4, 1]])
+    tm = trimesh.Trimesh(v, f, process=False)
+    assert tm.is_watertight
+    m = prepare_mesh(tm)
+    assert m.closed and m.n_faces == 8

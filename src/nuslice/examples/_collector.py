@@ -11,6 +11,8 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from ..geometry.booleans import from_manifold, to_manifold
+
 from ._sweep import SphericalTangentCurve, Step, tube_mesh
 
 __all__ = ["collector"]
@@ -43,28 +45,11 @@ FLANGE_CONE_ANGLE = 50.0  # underside cone angle from the flange plane (>= 45: s
 
 
 def _to_manifold(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> Any:
-    import manifold3d
-
-    if hasattr(manifold3d, "Mesh64"):
-        mesh = manifold3d.Mesh64(
-            vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
-            tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
-        )
-    else:  # older manifold3d: float32 only
-        mesh = manifold3d.Mesh(
-            vert_properties=np.ascontiguousarray(vertices, dtype=np.float32),
-            tri_verts=np.ascontiguousarray(faces, dtype=np.uint32),
-        )
-    solid = manifold3d.Manifold(mesh)
-    if solid.status() != manifold3d.Error.NoError:
-        raise RuntimeError(f"manifold3d rejected an input mesh: {solid.status()}")
-    return solid
+    return to_manifold(vertices, faces)
 
 
 def _from_manifold(solid: Any) -> trimesh.Trimesh:
-    mesh = solid.to_mesh64() if hasattr(solid, "to_mesh64") else solid.to_mesh()
-    vertices = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-    faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    vertices, faces = from_manifold(solid)
     return trimesh.Trimesh(vertices=vertices, faces=faces, process=True)
 
 

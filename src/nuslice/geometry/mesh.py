@@ -13,7 +13,7 @@ from functools import cached_property
 
 import numpy as np
 
-__all__ = ["Mesh"]
+__all__ = ["Mesh", "face_components", "shell_volumes"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,3 +232,38 @@ class Mesh:
 
     def __repr__(self) -> str:
         return f"Mesh(vertices={len(self.vertices)}, faces={len(self.faces)}, closed={self.closed})"
+
+
+def face_components(mesh: Mesh, faces: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the faces ``faces`` (sorted unique ids) by shared edges.
+
+    Returns
+    -------
+    n : int
+        Number of components.
+    labels : (k,) int
+        Component of each face of ``faces``.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    k = len(faces)
+    if k == 0:
+        return 0, np.zeros(0, np.int64)
+    nb = mesh.face_neighbors[faces]
+    pos = np.minimum(np.searchsorted(faces, nb), k - 1)
+    inside = (nb >= 0) & (faces[pos] == nb)
+    rows = np.repeat(np.arange(k), 3)[inside.ravel()]
+    cols = pos.ravel()[inside.ravel()]
+    g = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(k, k))
+    return connected_components(g, directed=False)
+
+
+def shell_volumes(mesh: Mesh, labels: np.ndarray, n: int) -> np.ndarray:
+    """(n,) float: signed volume enclosed by each shell (faces labelled ``0 .. n-1``).
+
+    Positive for an outward-wound solid, negative for an inward-wound one (a cavity).
+    """
+    t = mesh.triangles
+    six_v = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2]))
+    return np.bincount(labels, weights=six_v, minlength=n) / 6.0

@@ -8,30 +8,11 @@ its area, centroid, bounds and the likely reason.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
-from ..geometry.mesh import Mesh
+from ..geometry.mesh import Mesh, face_components
 from ..geometry.plane import Plane
 
-__all__ = ["unreached_regions", "face_components"]
-
-
-def face_components(mesh: Mesh, faces: np.ndarray) -> tuple[int, np.ndarray]:
-    """Connected components of the faces ``faces`` (sorted unique ids) by shared edges.
-
-    Returns the number of components and a label (k,) per face.
-    """
-    k = len(faces)
-    if k == 0:
-        return 0, np.zeros(0, np.int64)
-    nb = mesh.face_neighbors[faces]
-    pos = np.minimum(np.searchsorted(faces, nb), k - 1)
-    inside = (nb >= 0) & (faces[pos] == nb)
-    rows = np.repeat(np.arange(k), 3)[inside.ravel()]
-    cols = pos.ravel()[inside.ravel()]
-    g = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(k, k))
-    return connected_components(g, directed=False)
+__all__ = ["unreached_regions"]
 
 
 def unreached_regions(mesh: Mesh, covered: np.ndarray, *, base: Plane, layers) -> list[dict]:

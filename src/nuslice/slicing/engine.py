@@ -38,7 +38,7 @@ from ..geometry.sampling import sample_loops
 from ..geometry.section import Section, section
 from ..limits import Window, correct
 from ..tolerances import CAP_RTOL, SECTION_EPS, THICKNESS_RTOL, WINDOW_RTOL
-from .connectivity import band_faces, flood, section_and_reach
+from .connectivity import band_faces, flood, reachable_faces, section_and_reach
 from .coverage import unreached_regions
 from .result import Layer, SliceResult
 
@@ -123,8 +123,11 @@ def make_params(
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
         raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
     extent = float(np.ptp(mesh.vertices @ n)) if len(mesh.vertices) else 0.0
-    if h > 10 * mesh.scale:
-        raise ValueError(f"layer_height ({h:g} mm) is larger than the part itself ({mesh.scale:.3g} mm across)")
+    if h > mesh.scale:
+        raise ValueError(
+            f"layer_height ({h:g} mm) is larger than the part itself ({mesh.scale:.3g} mm across); "
+            "is the mesh in metres or inches? nuslice works in millimetres"
+        )
     if mesh.scale / a > 2e5:
         raise ValueError(
             f"min_thickness ({a:g} mm) is absurdly small for a part {mesh.scale:.3g} mm across "
@@ -174,7 +177,16 @@ def _cut(mesh: Mesh, plane: Plane, previous: Plane, seeds: np.ndarray, pad: floa
     idx = np.flatnonzero(keep)
     remap = np.full(sec.n_loops, -1)
     remap[idx] = np.arange(len(idx))
-    return _Cut(sec.subset(idx), hole[idx], remap[region[idx]], reached)
+    kept = sec.subset(idx)
+    extra = keep & ~loop_hit
+    if extra.any():
+        # holes kept with their region but not reached from below: a cavity that starts
+        # between the planes. Its surface there belongs to this layer too.
+        more = np.concatenate([sec.loop_faces(i) for i in np.flatnonzero(extra)])
+        more = more[more >= 0]
+        index = mesh.face_index
+        reached = np.union1d(reached, reachable_faces(mesh, previous, plane, more, faces=index.between(previous, plane, pad=pad), pad=pad))
+    return _Cut(kept, hole[idx], remap[region[idx]], reached)
 
 
 def _centroid_on(plane: Plane, pts: np.ndarray) -> Plane:

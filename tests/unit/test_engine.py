@@ -163,3 +163,19 @@ def test_hand_built_mesh_is_checked_not_trusted():
         nuslice.slice_mesh(tm, layer_height=2, min_thickness=1, max_thickness=3, base_normal=(0, 0, 0))
     r = nuslice.slice_mesh(tm, layer_height=2, min_thickness=1, max_thickness=3, base_normal=(1e308, 1e308, 0))
     assert np.allclose(r.base.normal, [2**-0.5, 2**-0.5, 0])
+
+
+@pytest.mark.parametrize(
+    "height,H,A,B,tops",
+    [
+        (10, 3, 2.5, 3.5, [3, 6.5, 10]),  # 3, 3, 3 would leave 1 mm: the last two share 7 mm
+        (7, 2, 1.6, 2.4, [2, 2 + 5 / 3, 2 + 10 / 3, 7]),  # three layers share the last 5 mm
+        (9, 2, 1, 3, [2, 4, 6, 8, 9]),  # 1 mm fits the window: a cap of its own
+    ],
+)
+def test_the_top_is_replanned_so_no_layer_is_too_thin(height, H, A, B, tops):
+    r = nuslice.slice_mesh(trimesh.creation.box(extents=(20, 20, height)), layer_height=H, min_thickness=A, max_thickness=B)
+    z = [l.plane.origin[2] + height / 2 for l in r.layers]
+    assert np.allclose(z, tops, atol=1e-9)
+    assert r.summary["warnings"] == [] and r.summary["covered_fraction"] == 1.0
+    assert all(A - 1e-9 <= l.thickness_min and l.thickness_max <= B + 1e-9 for l in r.layers)

@@ -326,11 +326,56 @@ class _Stack:
         self.accept(cut, plane, front, iterations, "cap", "cap")
         return True
 
-    def close(self, spent: int, replanned: bool) -> str:
+    def replan_top(self, spent: int, *, max_back: int = 4) -> bool:
+        """Re-plan the top of the stack when what is left is too thin for a cap of its own.
+
+        For ``k = 1 .. max_back`` layers back, the material above that front, of
+        height ``T``, is shared over the fewest equal parallel layers ``m`` whose
+        thickness ``T / m`` fits the window; the ``k`` layers are replaced by them,
+        the last one a cap. ``m = 1`` merges the thin remainder into the layer
+        below; ``m = k + 1`` shares it over one layer more. Returns False (nothing
+        changed) when no ``k`` works: exact uniform slicing of a height that is not
+        a multiple of the layer height, for example.
+        """
+        p, win = self.params, self.win
+        if p.uniform:
+            return False  # uniform slicing stays exact: every layer H apart, a thin cap if need be
+        lo, hi = p.min_thickness - win.tol, p.max_thickness + win.tol
+        for k in range(1, min(max_back, len(self.layers)) + 1):
+            if any(l.kind != "layer" for l in self.layers[-k:]):
+                break
+            below = self.fronts[-k - 1]
+            rem, T = self.remainder(below, (k + 1) * p.max_thickness + win.tol)
+            m = max(1, int(np.ceil(T / hi)))
+            if not lo <= T / m <= hi or m > k + 1:
+                continue
+            planes = [below.plane.offset(j * T / m) for j in range(1, m)]  # the plan's regular layers
+            spent += sum(l.iterations for l in self.layers[-k:])
+            saved = (list(self.layers), list(self.fronts), self.covered.copy())
+            for _ in range(k):
+                self.pop()
+            ok = True
+            for plane in planes:
+                front = self.fronts[-1]
+                cut = self.cut(plane, front)
+                if cut is None:
+                    ok = False
+                    break
+                self.accept(cut, plane, front, spent, "layer", "parallel")
+                spent = 0
+            if ok:
+                front = self.fronts[-1]
+                top_rem, t_top = self.remainder(front, hi)
+                if lo <= t_top <= hi and self.cap(front, t_top, top_rem, spent):
+                    self.covered[rem] = True
+                    return True
+            self.layers[:], self.fronts[:], self.covered[:] = saved[0], saved[1], saved[2]
+        return False
+
+    def close(self, spent: int) -> str:
         """Nothing within reach along the proposed directions: close the stack or step shorter.
 
-        Returns ``"done"``, ``"replanned"`` (the last layer was replaced: go on) or
-        ``"stepped"`` (a shorter parallel layer was added: go on).
+        Returns ``"done"``, or ``"stepped"`` (a shorter parallel layer was added: go on).
         """
         p, win, front = self.params, self.win, self.fronts[-1]
         lo, hi = p.min_thickness - win.tol, p.max_thickness + win.tol
@@ -339,29 +384,8 @@ class _Stack:
             self.covered[rem] = True
             return "done"
         if t <= hi:
-            if t < lo and self.layers and self.layers[-1].kind == "layer":
-                # too thin for a cap of its own: redo the last layer with what is above it
-                below = self.fronts[-2]
-                b_rem, t_b = self.remainder(below, 2 * p.max_thickness + win.tol)
-                half = 0.5 * t_b
-                if not replanned and t_b > hi and lo <= half <= hi:
-                    # too thick for one bead: share it evenly over two layers
-                    plane = below.plane.offset(half)
-                    cut = self.cut(plane, below)
-                    if cut is not None:
-                        last = self.pop()
-                        self.accept(cut, plane, below, spent + last.iterations, "layer", "parallel")
-                        return "replanned"
-                if lo <= t_b <= hi:
-                    last = self.layers[-1]
-                    found = _cap(self.mesh, below.plane, t_b, below.seeds, self.eps, p.layer_height)
-                    if found is not None:
-                        self.pop()
-                        cut, plane = found
-                        cut.reached = np.union1d(cut.reached, b_rem)
-                        self.accept(cut, plane, below, spent + last.iterations, "cap", "cap")
-                        self.covered[rem] = True
-                        return "done"
+            if t < lo and self.replan_top(spent):
+                return "done"
             if self.cap(front, t, rem, spent):
                 if t < lo:
                     self.warnings.append(f"layer {len(self.layers) - 1} (the cap) is {t:.3g} mm thick, below min_thickness")
@@ -395,7 +419,6 @@ def slice_prepared(
     t0 = time.perf_counter()
     stack = _Stack(mesh, params, progress)
     stepper = stepper or GaussFitStepper()
-    replanned = False  # the end of the stack is re-planned at most once
     while True:
         if len(stack.layers) >= params.max_layers:
             stack.warnings.append(f"stopped after {params.max_layers} layers (the limit for this part)")
@@ -404,10 +427,8 @@ def slice_prepared(
         added, spent = stack.step(stepper)
         if added:
             continue
-        outcome = stack.close(spent, replanned)
-        if outcome == "done":
+        if stack.close(spent) == "done":
             break
-        replanned = replanned or outcome == "replanned"
 
     layers = stack.layers
     unreached = unreached_regions(mesh, stack.covered, base=stack.base, layers=layers)

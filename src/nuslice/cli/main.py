@@ -94,6 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
     for mod in COMMAND_MODULES:
         importlib.import_module(f"{__package__}.{mod}").register(sub)
+    # -q and -v work after the command too (nuslice slice ... -q)
+    for p in sub.choices.values():
+        p.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help="more log output on stderr")
+        p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar or summary")
     return parser
 
 

@@ -66,18 +66,24 @@ def cmd_report(args) -> int:
     for target in (args.html,):
         if target and not Path(target).parent.exists():
             raise ValueError(f"output folder does not exist: {Path(target).parent}")
-    results, meshes, rows = [], [], []
+    results, meshes, rows, layer_rows = [], [], [], []
+    need_mesh = not args.per_layer or args.html or args.png
     for path in args.layers:
         result = load_layers(path)
-        mesh, note = mesh_for_layers(result, path, mesh=args.mesh)
-        if note:
-            print(f"nuslice: warning: {note}", file=sys.stderr)
+        mesh = None
+        if need_mesh:
+            mesh, note = mesh_for_layers(result, path, mesh=args.mesh)
+            if note:
+                print(f"nuslice: warning: {note}", file=sys.stderr)
         results.append(result)
         meshes.append(mesh)
         if args.per_layer:
-            emit_rows(_layer_rows(result), LAYER_COLUMNS, args.format, title=path)
+            layer_rows += [{"file": path, **r} for r in _layer_rows(result)]
         else:
             rows.append({"file": path, **part_metrics(result, mesh, threshold_deg=args.threshold).to_dict()})
+    if layer_rows:
+        cols = ((("file", "file", "{}"),) if len(args.layers) > 1 else ()) + LAYER_COLUMNS
+        emit_rows(layer_rows, cols, args.format, title=args.layers[0] if len(args.layers) == 1 else f"{len(args.layers)} layers files")
     if rows:
         if args.format == "json":
             import json
@@ -106,6 +112,7 @@ def cmd_report(args) -> int:
             mesh=meshes if len(meshes) > 1 else meshes[0],
             labels=labels,
             layers_paths=list(args.layers),
+            support_angle=args.threshold,
         )
         if out.get("html"):
             print(f"report: {out['html']}", file=sys.stderr)

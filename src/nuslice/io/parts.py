@@ -95,7 +95,10 @@ def mesh_for_layers(result, layers_path=None, *, mesh=None, allow_open: bool = T
     else:
         # as recorded (relative to where it was sliced from), then beside the layers file
         p = Path(recorded)
-        paths = [p] if p.is_absolute() or layers_path is None else [p, Path(layers_path).parent / p]
+        paths = [p]
+        if layers_path is not None:
+            here = Path(layers_path).parent
+            paths += [here / p.name] if p.is_absolute() else [here / p, here / p.name]
         candidates = [str(q) for q in dict.fromkeys(paths) if q.is_file()]
         if not candidates:
             raise ValueError(f"the mesh named in the layers file was not found: {recorded}; give it with --mesh")

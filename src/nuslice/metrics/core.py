@@ -90,7 +90,10 @@ def overhang_angles(normals: np.ndarray, directions: np.ndarray) -> np.ndarray:
     -------
     (m,) float
         ``asin(max(0, -f.d))`` in degrees: 0 for a wall or an up-facing facet,
-        90 for a facet looking straight down.
+        90 for a facet looking straight down. (For an open mesh, a surface with no
+        inside, :func:`facet_metrics` passes ``-|f.d| d`` as the normal, so the
+        overhang is ``asin(|f.d|)`` whichever way a facet is wound: a thin wall
+        leaning either way overhangs.)
     """
     f = np.asarray(normals, dtype=float).reshape(-1, 3)
     d = np.broadcast_to(np.asarray(directions, dtype=float), f.shape)
@@ -354,7 +357,9 @@ def facet_metrics(result, mesh=None, *, tol: float | None = None, flat_deg: floa
     on_base = (np.abs(base.signed_distance(c)) <= tol) & (f @ base.normal <= -cos_flat)
 
     overhang = np.full(m, np.nan)
-    overhang[ok] = overhang_angles(f[ok], d[ok])
+    # an open surface has no outside: a facet overhangs whichever way it is wound
+    fo = f if mesh.closed else -np.abs(np.einsum("ij,ij->i", f, np.nan_to_num(d)))[:, None] * np.nan_to_num(d)
+    overhang[ok] = overhang_angles(fo[ok], d[ok])
     overhang[on_base & ok] = 0.0
 
     t = local_thickness(result, c, layer)

@@ -45,7 +45,8 @@ def _check_names(names: Iterable[str]) -> list[str]:
             continue
         if n not in known:
             raise ValueError(f"unknown strategy {n!r}; choose from {', '.join(known)}")
-        out.append(n)
+        if n not in out:
+            out.append(n)
     if not out:
         raise ValueError("no strategy given")
     return out
@@ -156,7 +157,13 @@ _PART = None
 def _init_worker(spec, allow_open):
     global _PART
     strategy_names()
-    _PART = load_part(spec, allow_open=allow_open)
+    if isinstance(spec, tuple):  # a mesh in memory, sent as arrays
+        from ..geometry.mesh import Mesh
+
+        v, f, closed, info = spec
+        _PART = (Mesh(v, f, closed=closed), info)
+    else:
+        _PART = load_part(spec, allow_open=allow_open)
 
 
 def _sweep_one(window, h, strategy, threshold_deg, options, base):
@@ -183,8 +190,9 @@ def sweep(
 
     Parameters
     ----------
-    spec : str or Path
-        Mesh file or ``"example:NAME"``; each worker process loads it once.
+    spec : str, Path, trimesh.Trimesh, Mesh or (Mesh, dict)
+        Mesh file or ``"example:NAME"`` (each worker process loads it once), or a
+        mesh in memory (sent to each worker once as arrays).
     windows : sequence of (float, float)
         ``(min_thickness, max_thickness)`` pairs, each containing ``layer_height``.
     layer_height : float
@@ -211,7 +219,7 @@ def sweep(
     from ..slicing.engine import make_params
 
     _check_names([strategy])
-    mesh, info = load_part(spec, allow_open=allow_open)
+    mesh, info = spec if isinstance(spec, tuple) else load_part(spec, allow_open=allow_open)
     for a, b in windows:  # every window is checked before any worker starts
         make_params(mesh, layer_height=layer_height, min_thickness=a, max_thickness=b, **base)
     n = len(windows)
@@ -240,7 +248,10 @@ def sweep(
             return rows
         finally:
             _PART = saved
-    with ProcessPoolExecutor(max_workers=min(jobs, n), initializer=_init_worker, initargs=(str(spec), allow_open)) as ex:
+    from pathlib import Path
+
+    sent = str(spec) if isinstance(spec, (str, Path)) else (mesh.vertices, mesh.faces, mesh.closed, info)
+    with ProcessPoolExecutor(max_workers=min(jobs, n), initializer=_init_worker, initargs=(sent, allow_open)) as ex:
         futs = {ex.submit(_sweep_one, w, *args): w for w in windows}
         for f in as_completed(futs):
             f.result()

@@ -107,6 +107,7 @@ def report_html(
     title: str | None = None,
     view: bool = True,
     names: Sequence[str] | None = None,
+    support_angle: float = 45.0,
 ) -> str:
     """The report page as a string (see :func:`write_report`); ``meshes``, ``notes``, ``metrics``, ``names`` per result."""
     from . import plots, view3d
@@ -117,7 +118,7 @@ def report_html(
     notes = list(notes) if notes is not None else [None] * k
     labs = plots._labels(rs, labels) if k > 1 else ["result"]
     if metrics is None:
-        metrics = [metrics_table(r, m) for r, m in zip(rs, meshes)]
+        metrics = [metrics_table(r, m, support_angle=support_angle) for r, m in zip(rs, meshes)]
     if title is None:
         inp = (rs[0].input or {}).get("file")
         title = "nuslice report" + (f": {Path(inp).name}" if k == 1 and inp else f": {k} slicings compared" if k > 1 else "")
@@ -143,7 +144,9 @@ def report_html(
         for i, (r, m, nt) in enumerate(zip(rs, meshes, notes)):
             if k > 1:
                 out.append(f"<h3>{html.escape(labs[i])}</h3>")
-            fig = view3d.figure(r, mesh=m, note=nt, height=720, name=names[i] if names else None, compact=True)
+            fig = view3d.figure(
+                r, mesh=m, note=nt, height=720, name=names[i] if names else None, compact=True, support_angle=support_angle
+            )
             div = view3d.to_html(fig, full_html=False, include_plotlyjs=(i == 0), div_id=f"nuslice-view-{i}")
             out.append(f"<div class='view'>{div}</div>")
     # plots
@@ -164,6 +167,7 @@ def write_report(
     labels: Sequence[str] | None = None,
     title: str | None = None,
     layers_paths: Sequence[Any] | None = None,
+    support_angle: float = 45.0,
 ) -> dict[str, Any]:
     """Write the report of one slicing or several.
 
@@ -194,6 +198,8 @@ def write_report(
         The page heading.
     layers_paths : list of paths, optional
         Where each result was read from, to find a relative ``input.file``.
+    support_angle : float
+        Overhang (deg) above which a facet needs support, in the metrics and the view.
 
     Returns
     -------
@@ -234,7 +240,9 @@ def write_report(
         if str(hp.parent) and not hp.parent.exists():
             raise ValueError(f"output folder does not exist: {hp.parent}")
         names = [default_title_name(r, p) for r, p in zip(rs, lp)]
-        text = report_html(rs, meshes=meshes, notes=notes, metrics=mets, labels=labels, title=title, names=names)
+        text = report_html(
+            rs, meshes=meshes, notes=notes, metrics=mets, labels=labels, title=title, names=names, support_angle=support_angle
+        )
         out["html"] = atomic_write_text(hp, text)
     if png_dir is not None:
         out["pngs"] = plots.write_pngs(rs, png_dir, labels=labels if k > 1 else None)

@@ -470,6 +470,11 @@ def figure(
             title += f", thickness {float(np.nanmin(arr['thickness'])):.3f} .. {float(np.nanmax(arr['thickness'])):.3f} mm"
         if params.get("min_thickness") is not None:
             title += f" (window {params['min_thickness']:g} .. {params['max_thickness']:g} mm, H = {params.get('layer_height', float('nan')):g} mm)"
+    unreached = list(getattr(result, "unreached", ()) or ())
+    if unreached:
+        area = sum(float(u.get("area_mm2", 0.0)) for u in unreached)
+        msg = f"{len(unreached)} surface region(s), {area:.0f} mm², not sliced (see 'unreached' in the layers file)"
+        note = f"{note}; {msg}" if note else msg
     annotations = []
     if note:
         annotations.append(

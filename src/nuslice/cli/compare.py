@@ -98,7 +98,11 @@ def _base_kw(args) -> dict:
 
 
 def _options(args) -> dict:
-    return {"adaptive": {"cusp": args.cusp}} if args.cusp is not None else {}
+    if args.cusp is None:
+        return {}
+    if not (args.cusp > 0 and args.cusp == args.cusp):
+        raise ValueError(f"--cusp must be a positive number of mm, got {args.cusp}")
+    return {"adaptive": {"cusp": args.cusp}}
 
 
 def _threshold(text: str) -> float:
@@ -162,8 +166,14 @@ def cmd_compare(args) -> int:
 
     names = args.strategies.split(",") if args.strategies else None
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"--out is not a folder: {out_dir}")
+    if out_dir is not None:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise ValueError(f"--out is not a folder: {out_dir}")
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)  # before the work: a bad path fails now
+        except OSError as exc:
+            raise ValueError(f"cannot create the --out folder {out_dir}: {exc.strerror}") from None
+    _options(args)
     from ..metrics.study import strategy_names
     from .progress import count_bar
 
@@ -202,8 +212,15 @@ def cmd_sweep(args) -> int:
     windows = parse_windows(args.limits)
     if args.jobs is not None and args.jobs < 1:
         raise ValueError(f"--jobs must be a positive integer, got {args.jobs}")
-    if args.plot and not Path(args.plot).resolve().parent.is_dir():
-        raise ValueError(f"folder of --plot does not exist: {Path(args.plot).parent}")
+    if args.plot:
+        plot = Path(args.plot)
+        if plot.is_dir():
+            raise ValueError(f"--plot {plot} is a folder; give a file name such as {plot / 'sweep.png'}")
+        if plot.suffix.lower() not in (".png", ".pdf", ".svg"):
+            raise ValueError(f"--plot must end in .png, .pdf or .svg, got {plot.name}")
+        if not plot.resolve().parent.is_dir():
+            raise ValueError(f"folder of --plot does not exist: {plot.parent}")
+    _options(args)
     from .progress import count_bar
 
     with count_bar(f"sweep {_stem(args.input)}", len(windows), quiet=args.quiet) as cb:

@@ -63,9 +63,14 @@ def cmd_report(args) -> int:
     from ..metrics import mesh_for_layers, part_metrics
     from .compare import COMPARE_COLUMNS, emit_rows
 
-    for target in (args.html,):
-        if target and not Path(target).parent.exists():
-            raise ValueError(f"output folder does not exist: {Path(target).parent}")
+    if args.html:
+        h = Path(args.html)
+        if h.is_dir():
+            raise ValueError(f"--html {h} is a folder; give a file name such as {h / 'report.html'}")
+        if not h.parent.exists():
+            raise ValueError(f"output folder does not exist: {h.parent}")
+    if args.png and Path(args.png).exists() and not Path(args.png).is_dir():
+        raise ValueError(f"--png {args.png} is a file; give a folder for the plots")
     results, meshes, rows, layer_rows = [], [], [], []
     need_mesh = not args.per_layer or args.html or args.png
     for path in args.layers:

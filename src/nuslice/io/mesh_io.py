@@ -58,7 +58,7 @@ def prepare_mesh(tm, *, allow_open: bool = False, name: str = "mesh") -> Mesh:
     if units and str(units).lower() not in ("mm", "millimeter", "millimeters", "millimetre", "millimetres"):
         try:
             tm.convert_units("millimeters")
-            log.info("%s: converted from %s to millimetres", name, units)
+            log.warning("%s: the file says its units are %s: converted to millimetres", name, units)
         except Exception as exc:  # unknown unit name
             raise MeshError(f"{name}: the file says its units are {units!r}, which nuslice cannot convert to mm ({exc})") from None
     tm.merge_vertices()
@@ -182,14 +182,12 @@ def load_mesh(path, *, allow_open: bool = False) -> tuple[Mesh, dict]:
     if ext not in SUPPORTED:
         raise MeshError(f"{p.name}: unsupported file type {ext or '(none)'}; use one of {', '.join(SUPPORTED)}")
     try:
-        loaded = trimesh.load(str(p), force="mesh", process=True)
+        # unprocessed, so that NaN vertices reach the checks of prepare_mesh (trimesh's
+        # processing would drop them silently and open the mesh); force="mesh" joins a
+        # scene's meshes into one
+        loaded = trimesh.load(str(p), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds on corrupt input
         raise MeshError(f"{p.name}: could not read the mesh ({type(exc).__name__}: {exc})") from None
-    if isinstance(loaded, trimesh.Scene):
-        geoms = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
-        if not geoms:
-            raise MeshError(f"{p.name}: the file holds no triangle mesh")
-        loaded = trimesh.util.concatenate(geoms)
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", [])) == 0:
         raise MeshError(f"{p.name}: the file holds no triangles (corrupt or not a mesh)")
     mesh = prepare_mesh(loaded, allow_open=allow_open, name=p.name)

@@ -47,7 +47,12 @@ def plot_sweep(rows, path, *, title: str | None = None) -> Path:
     if title:
         ax.set_title(title)
     fig.tight_layout()
+    import io
+
+    from ..io.atomic import atomic_write_bytes
+
     p = Path(path)
-    fig.savefig(p)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=(p.suffix.lstrip(".").lower() or "png"))
     plt.close(fig)
-    return p
+    return atomic_write_bytes(p, buf.getvalue())  # a crash never leaves half a picture

@@ -11,7 +11,7 @@ from .geometry.index import build_caches
 from .geometry.mesh import Mesh
 from .io.layers_file import load_layers
 from .io.mesh_io import load_mesh, prepare_mesh
-from .slicing.engine import make_params, slice_prepared
+from .slicing.params import make_params
 from .slicing.result import SliceResult
 
 __all__ = ["slice_mesh", "load_layers", "as_mesh"]

@@ -132,7 +132,7 @@ def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bo
     """Load and check everything first, then slice with a progress bar, then write atomically."""
     from ..api import slice_mesh
     from ..io.parts import load_part
-    from ..slicing.engine import make_params
+    from ..slicing.params import make_params
     from ..strategies import get_strategy
 
     get_strategy(strategy)

@@ -60,7 +60,7 @@ def _limits(layer_height, min_thickness, max_thickness) -> tuple[float, float, f
 
 
 def _run(mesh, info, name, *, h, a, b, threshold_deg, options=None, **base):
-    from ..slicing.engine import make_params
+    from ..slicing.params import make_params
     from ..strategies import get_strategy
 
     params = make_params(mesh, layer_height=h, min_thickness=a, max_thickness=b, **base)
@@ -111,7 +111,7 @@ def compare(
     mesh, info = part if isinstance(part, tuple) else load_part(part, allow_open=allow_open)
     names = _check_names(strategies or strategy_names())
     h, a, b = _limits(layer_height, min_thickness, max_thickness)
-    from ..slicing.engine import make_params
+    from ..slicing.params import make_params
 
     make_params(mesh, layer_height=h, min_thickness=a, max_thickness=b, **base)  # fail before any slicing
     options = options or {}
@@ -216,7 +216,7 @@ def sweep(
         One row per window, in the given order: ``min_thickness``,
         ``max_thickness``, ``layer_height`` and the :class:`PartMetrics` fields.
     """
-    from ..slicing.engine import make_params
+    from ..slicing.params import make_params
 
     _check_names([strategy])
     mesh, info = spec if isinstance(spec, tuple) else load_part(spec, allow_open=allow_open)

@@ -1,6 +1,8 @@
 """The slicing engine: the layer loop, connectivity, coverage and the result types."""
 
-from .engine import Candidate, GaussFitStepper, SliceParams, StepContext, Stepper, make_params, slice_prepared
+from .engine import slice_prepared
+from .params import SliceParams, make_params
+from .step import Candidate, GaussFitStepper, StepContext, Stepper
 from .result import Layer, SliceResult
 
 __all__ = [

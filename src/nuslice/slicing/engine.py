@@ -23,128 +23,29 @@ Whatever the stack does not reach is reported in ``SliceResult.unreached``.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from ..directions import fit_direction
 from ..geometry.mesh import Mesh
-from ..geometry.plane import Plane, unit
+from ..geometry.plane import Plane
 from ..geometry.regions import orient_regions
 from ..geometry.sampling import sample_loops
 from ..geometry.section import Section, section
-from ..limits import Window, correct
-from ..tolerances import CAP_RTOL, SECTION_EPS, THICKNESS_RTOL, WINDOW_RTOL
+from ..tolerances import CAP_RTOL, SECTION_EPS
 from .connectivity import band_faces, flood, reachable_faces, section_and_reach
 from .coverage import unreached_regions
+from .params import SliceParams, make_params
 from .result import Layer, SliceResult
+from .step import Candidate, GaussFitStepper, StepContext, Stepper
 
-__all__ = ["Candidate", "GaussFitStepper", "SliceParams", "StepContext", "Stepper", "make_params", "slice_prepared"]
+__all__ = ["slice_prepared", "Candidate", "GaussFitStepper", "SliceParams", "StepContext", "Stepper", "make_params"]
 
 log = logging.getLogger(__name__)
 
 Progress = Callable[[float, int], None]
-
-
-@dataclass(frozen=True)
-class SliceParams:
-    """Validated slicing parameters (see :func:`nuslice.slice_mesh`)."""
-
-    layer_height: float
-    min_thickness: float
-    max_thickness: float
-    base_origin: np.ndarray
-    base_normal: np.ndarray
-    sampling_distance: float
-    max_iterations: int = 30
-    max_layers: int = 100_000
-
-    @property
-    def window(self) -> Window:
-        return Window(self.min_thickness, self.max_thickness, THICKNESS_RTOL * self.layer_height)
-
-    @property
-    def uniform(self) -> bool:
-        return self.max_thickness - self.min_thickness <= WINDOW_RTOL * self.layer_height
-
-    def to_dict(self) -> dict:
-        return {
-            "layer_height": self.layer_height,
-            "min_thickness": self.min_thickness,
-            "max_thickness": self.max_thickness,
-            "base_origin": [float(x) for x in self.base_origin],
-            "base_normal": [float(x) for x in self.base_normal],
-            "sampling_distance": self.sampling_distance,
-            "max_iterations": self.max_iterations,
-        }
-
-
-def _positive(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return v
-
-
-def make_params(
-    mesh: Mesh,
-    *,
-    layer_height,
-    min_thickness,
-    max_thickness,
-    base_origin=None,
-    base_normal=(0.0, 0.0, 1.0),
-    sampling_distance=None,
-    max_iterations: int = 30,
-) -> SliceParams:
-    """Check the parameters against each other and the part; fill in the defaults."""
-    h = _positive("layer_height", layer_height)
-    a = _positive("min_thickness", min_thickness)
-    b = _positive("max_thickness", max_thickness)
-    if a > h:
-        raise ValueError(f"min_thickness ({a:g}) must not exceed layer_height ({h:g})")
-    if b < h:
-        raise ValueError(f"max_thickness ({b:g}) must not be below layer_height ({h:g})")
-    s = h if sampling_distance is None else _positive("sampling_distance", sampling_distance)
-    n = unit(base_normal, name="base normal")
-    if base_origin is None:
-        d = mesh.vertices @ n
-        o = mesh.vertices[int(np.argmin(d))].copy()
-    else:
-        o = np.asarray(base_origin, dtype=float).reshape(-1)
-        if o.shape != (3,) or not np.all(np.isfinite(o)):
-            raise ValueError(f"base origin must be three finite numbers, got {base_origin!r}")
-    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
-        raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
-    extent = float(np.ptp(mesh.vertices @ n)) if len(mesh.vertices) else 0.0
-    if h > mesh.scale:
-        raise ValueError(
-            f"layer_height ({h:g} mm) is larger than the part itself ({mesh.scale:.3g} mm across); "
-            "is the mesh in metres or inches? nuslice works in millimetres"
-        )
-    if mesh.scale / a > 2e5:
-        raise ValueError(
-            f"min_thickness ({a:g} mm) is absurdly small for a part {mesh.scale:.3g} mm across "
-            "(more than 200000 layers); check the units"
-        )
-    if mesh.scale / s > 1e6:
-        raise ValueError(f"sampling_distance ({s:g} mm) is too small for a part {mesh.scale:.3g} mm across")
-    dist = mesh.vertices @ n - float(o @ n)
-    eps = SECTION_EPS * mesh.scale
-    if not (dist.min() < eps < dist.max()):
-        raise ValueError(
-            "the base plane does not cut the part: move --base-origin onto the part "
-            f"(the part spans {float(dist.min()):.3g} to {float(dist.max()):.3g} mm from it along the base normal)"
-        )
-    # a stack can wind (helices): allow many times the straight-line count
-    max_layers = int(50 * max(extent, mesh.scale) / a) + 100
-    return SliceParams(h, a, b, o, n, s, int(max_iterations), max_layers)
 
 
 # ---------------------------------------------------------------------- one plane
@@ -444,74 +345,6 @@ def slice_prepared(
         mesh=mesh,
         covered=stack.covered,
     )
-
-
-@dataclass(frozen=True)
-class StepContext:
-    """What a stepper may look at to propose the next plane.
-
-    Attributes
-    ----------
-    mesh : Mesh
-    params : SliceParams
-    previous : Plane
-        The current layer's plane, its origin at the loops' centroid.
-    section : Section
-        The current layer's loops.
-    samples : (k, 3) float
-        Points sampled along the loops every ``params.sampling_distance``.
-    normals : (k, 3) float
-        Unit surface normals at the samples (of the faces they lie on).
-    seeds : (s,) int
-        Faces the current loops lie on.
-    """
-
-    mesh: Mesh
-    params: SliceParams
-    previous: Plane
-    section: Section
-    samples: np.ndarray
-    normals: np.ndarray
-    seeds: np.ndarray
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """A proposed next plane: ``previous.origin + height * direction``, normal ``direction``.
-
-    ``correctable`` candidates are corrected by the stepper until the window holds
-    (at most ``max_iterations`` times); others are taken or left as they are.
-    """
-
-    name: str
-    direction: np.ndarray
-    height: float
-    correctable: bool = True
-
-
-class Stepper:
-    """How a strategy chooses the next plane. Subclass and override both methods.
-
-    ``propose(ctx)`` returns candidates, tried in order; the engine then tries the
-    previous direction at ``layer_height`` and shorter parallel steps on its own.
-    ``correct(trial, points, ctx)`` returns a corrected trial plane given the points
-    of its kept loops.
-    """
-
-    def propose(self, ctx: StepContext) -> list[Candidate]:
-        raise NotImplementedError
-
-    def correct(self, trial: Plane, points: np.ndarray, ctx: StepContext) -> Plane:
-        return correct(trial, points, ctx.previous, ctx.params.window)[0]
-
-
-class GaussFitStepper(Stepper):
-    """The paper's step: Gauss-map plane fit, then translate/rotate into the window."""
-
-    def propose(self, ctx: StepContext) -> list[Candidate]:
-        fit = fit_direction(ctx.normals, ctx.previous.normal)
-        name = "fit" if fit.condition == "ok" else f"fit-{fit.condition}"
-        return [Candidate(name, fit.direction, ctx.params.layer_height)]
 
 
 def _height(mesh: Mesh, faces: np.ndarray, plane: Plane) -> float:

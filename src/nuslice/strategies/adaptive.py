@@ -21,7 +21,8 @@ import math
 
 import numpy as np
 
-from ..slicing.engine import Candidate, StepContext, Stepper, slice_prepared
+from ..slicing.engine import slice_prepared
+from ..slicing.step import Candidate, StepContext, Stepper
 from . import register
 
 __all__ = ["AdaptiveStepper", "adaptive", "adaptive_height"]

@@ -30,7 +30,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..geometry.plane import Plane, unit
-from ..slicing.engine import Candidate, StepContext, Stepper, slice_prepared
+from ..slicing.engine import slice_prepared
+from ..slicing.step import Candidate, StepContext, Stepper
 from . import register
 
 __all__ = ["CrownStepper", "crown", "minimal_cap"]

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..slicing.engine import Candidate, StepContext, Stepper, slice_prepared
+from ..slicing.engine import slice_prepared
+from ..slicing.step import Candidate, StepContext, Stepper
 from . import register
 
 __all__ = ["UniformStepper", "uniform"]

@@ -1,4 +1,4 @@
-"""The slicing engine: the layer loop, connectivity, coverage and the result types."""
+"""The slicing engine: parameters, the stepper interface, the layer loop, connectivity, coverage, results."""
 
 from .engine import slice_prepared
 from .params import SliceParams, make_params

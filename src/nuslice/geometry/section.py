@@ -37,7 +37,7 @@ from ..tolerances import TINY_LOOP
 from .mesh import Mesh
 from .plane import Plane
 
-__all__ = ["Section", "section", "vertex_distances"]
+__all__ = ["Section", "section"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,11 +97,6 @@ class Section:
         """(k,) int: the face of each segment of loop ``i``."""
         return self.faces[self.offsets[i] : self.offsets[i + 1]]
 
-    @property
-    def loop_index(self) -> np.ndarray:
-        """(p,) int: the loop each point belongs to."""
-        return np.repeat(np.arange(self.n_loops), np.diff(self.offsets))
-
     def next_index(self) -> np.ndarray:
         """(p,) int: index of the following point (wrapping in closed loops, -1 at the end of an open chain)."""
         nxt = np.arange(1, len(self.points) + 1)
@@ -148,39 +143,6 @@ class Section:
     @classmethod
     def empty(cls, plane: Plane) -> "Section":
         return cls(plane, np.zeros((0, 3)), np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool))
-
-    @classmethod
-    def concatenate(cls, plane: Plane, parts: list["Section"]) -> "Section":
-        """Join the loops of several sections of the same plane."""
-        parts = [p for p in parts if p.n_loops]
-        if not parts:
-            return cls.empty(plane)
-        offs = [np.zeros(1, np.int64)]
-        base = 0
-        for p in parts:
-            offs.append(p.offsets[1:] + base)
-            base += len(p.points)
-        return cls(
-            plane,
-            np.concatenate([p.points for p in parts]),
-            np.concatenate(offs),
-            np.concatenate([p.faces for p in parts]),
-            np.concatenate([p.edges for p in parts]),
-            np.concatenate([p.closed for p in parts]),
-        )
-
-
-def vertex_distances(mesh: Mesh, plane: Plane, vertices: np.ndarray | None = None) -> np.ndarray:
-    """Signed distances of mesh vertices (all, or the indices ``vertices``) to ``plane``.
-
-    Returns
-    -------
-    (n,) or (k,) float
-        ``v . normal - origin . normal``, elementwise (see :func:`~nuslice.geometry.index.vertex_dots`),
-        so a vertex gets the same value whichever subset it is computed in.
-    """
-    v = mesh.vertices if vertices is None else mesh.vertices[vertices]
-    return vertex_dots(v, plane.normal) - float(plane.origin @ plane.normal)
 
 
 def _walk(nxt: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:

@@ -220,3 +220,42 @@ def test_mesh_with_index_pickles(meshes):
     m2 = pickle.loads(pickle.dumps(m))
     p = Plane(m.bounds.mean(axis=0), [0.3, 0.1, 1.0])
     _assert_same(section(m2, p, faces=m2.face_index.near_plane(p)), section(m, p))
+
+
+@pytest.mark.parametrize("name", ["pipe", "collector", "box"])
+def test_any_face_order_gives_the_same_sections(meshes, name):
+    """An index built on any face order (a random one, or the Morton order of the part moved
+    elsewhere, as slicing in the part's frame does) culls to the same sections and wedges."""
+    mesh = meshes[name]
+    rng = np.random.default_rng(5)
+    orders = [rng.permutation(mesh.n_faces), np.arange(mesh.n_faces)[::-1].copy()]
+    lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    for order in orders:
+        idx = FaceIndex(mesh.vertices, mesh.faces, order=order)
+        assert sorted(idx.block_faces[idx.block_faces >= 0].tolist()) == list(range(mesh.n_faces))
+        for _ in range(6):
+            n = rng.normal(size=3)
+            n /= np.linalg.norm(n)
+            p = Plane(lo + (hi - lo) * rng.random(3), n)
+            full = section(mesh, p)
+            _assert_same(section(mesh, p, faces=idx.near_plane(p)), full)
+            q = Plane(p.origin + 0.7 * n, n)
+            got = np.sort(between_faces(mesh, p, q, faces=idx.between(p, q)))
+            np.testing.assert_array_equal(got, np.sort(between_faces(mesh, p, q)))
+    with pytest.raises(ValueError, match="order"):
+        FaceIndex(mesh.vertices, mesh.faces, order=np.arange(3))
+
+
+def test_corners_equal_triangles(meshes):
+    """``Mesh.corners(faces)`` gathers ``triangles[faces]`` without the whole array (and from it once cached)."""
+    mesh = Mesh(meshes["collector"].vertices, meshes["collector"].faces)
+    ids = np.array([5, 0, 5, mesh.n_faces - 1])
+    got = mesh.corners(ids)
+    assert "triangles" not in mesh.__dict__
+    np.testing.assert_array_equal(got, mesh.vertices[mesh.faces[ids]])
+    mask = np.zeros(mesh.n_faces, bool)
+    mask[[3, 9]] = True
+    np.testing.assert_array_equal(mesh.corners(mask), mesh.vertices[mesh.faces[[3, 9]]])
+    np.testing.assert_array_equal(mesh.corners(np.zeros(0, int)).shape, (0, 3, 3))
+    mesh.triangles
+    np.testing.assert_array_equal(mesh.corners(ids), got)

@@ -1,4 +1,4 @@
-"""The chunked canonical corners of :class:`Mesh` equal the plain coordinate-by-coordinate definition, bit for bit."""
+"""The chunked canonical corners, normals and order-free centroids of :class:`Mesh` equal their plain definitions, bit for bit."""
 
 from __future__ import annotations
 
@@ -27,6 +27,12 @@ def _reference(v: np.ndarray, f: np.ndarray):
     return ct, c, out
 
 
+def _centroids(t: np.ndarray) -> np.ndarray:
+    """The definition of :attr:`Mesh.face_centroids`: per coordinate ``((lo + hi) + mid) / 3`` of the sorted corners."""
+    s = np.sort(t + 0.0, axis=1)  # (k, 3 corners, 3 coordinates), each coordinate sorted over the corners
+    return ((s[:, 0] + s[:, 2]) + s[:, 1]) / 3.0
+
+
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and np.array_equal(np.ascontiguousarray(a).view(np.uint8), np.ascontiguousarray(b).view(np.uint8))
 
@@ -47,7 +53,10 @@ def test_canonical_normals_equal_the_definition(seed):
         assert _same(m.face_normals, normals)
         assert _same(m._canonical_cross, c)
         assert _same(m._canonical_triangles, ct)
-        assert _same(m.face_centroids, ct.mean(axis=1))
+        assert _same(m.face_centroids, _centroids(v[f]))
+        # the same bits whatever the order of each face's corners (and mirrored faces)
+        assert _same(Mesh(v, f[:, [1, 2, 0]], closed=False).face_centroids, m.face_centroids)
+        assert _same(Mesh(v, f[:, ::-1], closed=False).face_centroids, m.face_centroids)
         m2 = Mesh(v, f, closed=False)
         m2._canonical_triangles  # the cross product from the cached corners: the same
         assert _same(m2.face_normals, normals)
@@ -64,4 +73,4 @@ def test_canonical_normals_in_chunks(monkeypatch):
     ct, c, normals = _reference(v, f)
     m = Mesh(v, f, closed=False)
     assert _same(m.face_normals, normals)
-    assert _same(m.face_centroids, ct.mean(axis=1))
+    assert _same(m.face_centroids, _centroids(v[f]))

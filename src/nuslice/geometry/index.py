@@ -34,7 +34,7 @@ import numpy as np
 from ..tolerances import CULL_RTOL, TINY_SPAN
 from .plane import Plane
 
-__all__ = ["FaceIndex", "build_caches", "face_index", "morton_codes", "vertex_dots"]
+__all__ = ["FaceIndex", "build_caches", "face_index", "face_order", "morton_codes", "vertex_dots"]
 
 #: Faces per block: small enough that a plane's candidate set is tight, large
 #: enough that the per-query scan over the blocks stays negligible.
@@ -104,6 +104,34 @@ def morton_codes(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarr
     return _spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1)) | (_spread_bits(q[:, 2]) << np.uint64(2))
 
 
+def face_order(vertices: np.ndarray, faces: np.ndarray, centroids: np.ndarray | None = None) -> np.ndarray:
+    """(m,) int64: the faces sorted by the Morton code of their centroid (stable), for :class:`FaceIndex`.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+    centroids : (m, 3) float, optional
+        The faces' centroids if at hand (else computed in chunks from the corners).
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    m = len(f)
+    if m == 0:
+        return np.zeros(0, np.int64)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    codes = np.empty(m, np.uint64)
+    step = 1 << 20
+    for s in range(0, m, step):  # in chunks: bounded temporaries on large meshes
+        if centroids is not None:
+            cen = centroids[s : s + step]
+        else:
+            fc = f[s : s + step]
+            cen = (v.take(fc[:, 0], axis=0) + v.take(fc[:, 1], axis=0) + v.take(fc[:, 2], axis=0)) / 3.0
+        codes[s : s + step] = morton_codes(cen, lo, hi)
+    return np.argsort(codes, kind="stable")
+
+
 class FaceIndex:
     """Blocks of spatially close faces with bounding volumes, for plane queries.
 
@@ -115,6 +143,12 @@ class FaceIndex:
         Mesh faces.
     block_size : int
         Faces per block.
+    order : (m,) int, optional
+        The faces in the order they are grouped into blocks (a permutation): default
+        :func:`face_order` of these corners. Any order gives correct queries (a
+        block's bounds hold its faces, whatever they are); a spatially coherent one
+        (the order of the same part elsewhere: a rigid motion keeps neighbours near)
+        gives tight blocks.
 
     Attributes
     ----------
@@ -135,7 +169,8 @@ class FaceIndex:
         distance from the origin), so that rounding never drops a face.
     """
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, block_size: int = BLOCK_SIZE) -> None:
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, block_size: int = BLOCK_SIZE,
+                 order: np.ndarray | None = None) -> None:
         v = np.asarray(vertices, dtype=np.float64)
         f = np.asarray(faces, dtype=np.int64)
         m = len(f)
@@ -157,15 +192,11 @@ class FaceIndex:
         self.slack = float(CULL_RTOL * (np.linalg.norm(hi - lo) + np.abs(np.concatenate([lo, hi])).max()))
         nb = -(-m // B)
         perm = np.full(nb * B, -1, np.int64)
-        # centroids in chunks (bounded temporaries on large meshes)
-        codes = np.empty(m, np.uint64)
-        step = 1 << 20
-        for s in range(0, m, step):
-            fc = f[s : s + step]
-            cen = (v.take(fc[:, 0], axis=0) + v.take(fc[:, 1], axis=0) + v.take(fc[:, 2], axis=0)) / 3.0
-            codes[s : s + step] = morton_codes(cen, lo, hi)
-        perm[:m] = np.argsort(codes, kind="stable")
-        del codes
+        if order is None:
+            order = face_order(v, f)
+        elif len(order) != m:
+            raise ValueError(f"order must hold the {m} face ids, got {len(order)}")
+        perm[:m] = order
         self.block_faces = perm.reshape(nb, B)
         # block bounds, a chunk of blocks at a time (bounded temporaries, cache friendly)
         pf = np.concatenate([perm[:m], np.full(nb * B - m, perm[m - 1])])  # pad with a repeat (bounds unaffected)
@@ -426,8 +457,9 @@ PARALLEL_BUILD_MIN_FACES = 200_000
 def build_caches(mesh, *, parallel: bool | None = None) -> None:
     """Compute the cached arrays the slicer uses, the spatial index on a second thread.
 
-    Edges, face edges and neighbours, normals (and with them the corner
-    coordinates ``triangles``) on the calling thread, :attr:`Mesh.face_index` on
+    Edges, face edges and neighbours and normals on the calling thread (not the
+    (m, 3, 3) corners ``triangles``: the slicer gathers those of the faces it
+    reads, :meth:`~nuslice.geometry.mesh.Mesh.corners`), :attr:`Mesh.face_index` on
     another: both are large-array numpy work (sorts, gathers, reductions) that
     releases the GIL, so on two cores the index comes almost for free. The
     results are the same cached arrays as on first use.
@@ -445,7 +477,7 @@ def build_caches(mesh, *, parallel: bool | None = None) -> None:
     if parallel and "face_index" not in mesh.__dict__:
         worker = threading.Thread(target=lambda: mesh.face_index, name="nuslice-index", daemon=True)
         worker.start()
-    mesh.face_edges, mesh.face_neighbors, mesh.face_normals, mesh.triangles
+    mesh.face_edges, mesh.face_neighbors, mesh.face_normals
     if worker is not None:
         worker.join()
     mesh.face_index

@@ -35,6 +35,28 @@ def _lex_less(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (x[:, 0] < y[:, 0]) | ((x[:, 0] == y[:, 0]) & ((x[:, 1] < y[:, 1]) | ((x[:, 1] == y[:, 1]) & (x[:, 2] < y[:, 2]))))
 
 
+def _centroid_coordinate(x: np.ndarray, out: np.ndarray) -> None:
+    """Write ``((lo + hi) + mid) / 3`` of each row of ``x`` (k, 3) float into ``out`` (k,) (strided is fine).
+
+    ``lo`` and ``hi`` are the row's smallest and largest value, ``mid`` the third,
+    found exactly as the XOR of the three values' bits with those of ``lo`` and
+    ``hi`` (each a bitwise copy of one of them; adding ``0.0`` first makes ``-0.0``
+    into ``0.0``, so equal values have equal bits). The result depends only on the
+    row's values, not their order. Rows with a NaN give NaN.
+    """
+    x += 0.0
+    lo = np.minimum(np.minimum(x[:, 0], x[:, 1]), x[:, 2])
+    hi = np.maximum(np.maximum(x[:, 0], x[:, 1]), x[:, 2])
+    b = x.view(np.int64)
+    mid = b[:, 0] ^ b[:, 1]
+    mid ^= b[:, 2]
+    mid ^= lo.view(np.int64)
+    mid ^= hi.view(np.int64)
+    lo += hi
+    lo += mid.view(np.float64)
+    np.divide(lo, 3.0, out=out)
+
+
 def _canonical_rotation(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     """(k, 3) int: the faces ``f`` rotated to start at their lexicographically smallest corner.
 
@@ -164,6 +186,20 @@ class Mesh:
         """(m, 3, 3) float: the corner coordinates of every face."""
         return _ro(self.vertices[self.faces])
 
+    def corners(self, faces: np.ndarray) -> np.ndarray:
+        """(k, 3, 3) float: the corner coordinates of ``faces`` (k,) int, a new array.
+
+        ``triangles[faces]`` without the (m, 3, 3) array of all faces: gathered from the
+        vertices unless :attr:`triangles` is already cached (then taken from it; the
+        same values).
+        """
+        faces = np.asarray(faces)
+        faces = np.flatnonzero(faces) if faces.dtype == bool else faces.astype(np.int64, copy=False).ravel()
+        t = self.__dict__.get("triangles")
+        if t is not None:
+            return t.take(faces, axis=0)
+        return self.vertices.take(self.faces.take(faces, axis=0).ravel(), axis=0).reshape(-1, 3, 3)
+
     @cached_property
     def _canonical_triangles(self) -> np.ndarray:
         """(m, 3, 3) float: each face's corners rotated to start at its lexicographically smallest
@@ -225,8 +261,20 @@ class Mesh:
 
     @cached_property
     def face_centroids(self) -> np.ndarray:
-        """(m, 3) float: centroid of every face."""
-        return _ro(self._canonical_triangles.mean(axis=1))
+        """(m, 3) float: centroid of every face, ``((lo + hi) + mid) / 3`` per coordinate.
+
+        ``lo``, ``mid`` and ``hi`` are a coordinate's three corner values in increasing
+        order, so the centroid does not depend on the numbering of the vertices or of a
+        face's corners, bit for bit (:func:`_centroid_coordinate`), without gathering
+        the (m, 3, 3) corners.
+        """
+        f, v = self.faces, self.vertices
+        out = np.empty((len(f), 3))
+        for k in range(3):
+            x = np.ascontiguousarray(v[:, k])
+            for s in range(0, len(f), _CHUNK):
+                _centroid_coordinate(x.take(f[s : s + _CHUNK]), out[s : s + _CHUNK, k])
+        return _ro(out)
 
     # ------------------------------------------------------------------ topology
     @cached_property

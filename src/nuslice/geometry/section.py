@@ -283,7 +283,7 @@ def slice_facets(mesh: Mesh, plane: Plane, *, faces: np.ndarray | None = None, b
             return None
         # per face corner: no np.unique over the candidates' vertices; the same
         # elementwise dot as above, so a vertex is classified identically
-        above = vertex_dots(mesh.triangles.take(cand, axis=0), plane.normal) >= thr
+        above = vertex_dots(mesh.corners(cand), plane.normal) >= thr
     # side code of each face, bit j set when corner j is above: 0 and 7 are not crossed
     code = above[:, 0].view(np.uint8) + 2 * above[:, 1].view(np.uint8) + 4 * above[:, 2].view(np.uint8)
     crossing = (code != 0) & (code != 7)

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..defaults import MAX_WORK
 from ..errors import ResourceError
+from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
 
 __all__ = ["BASE_BYTES", "FRONT_FACTOR", "PER_FACE", "PER_LAYER", "PER_SAMPLE", "available_memory", "check_memory", "check_work", "estimate_memory", "format_bytes"]
@@ -70,6 +71,32 @@ def available_memory() -> int | None:
         return None
 
 
+def _mesh_sums(mesh: Mesh, n: np.ndarray) -> tuple[float, float, float]:
+    """The part's height along ``n`` (3,) unit, its lateral area and its faces' summed height spans
+    over that height (the faces a mean layer's plane crosses); kept on ``mesh`` for the next
+    estimate along the same direction (the command line checks before it slices, the run again)."""
+    key = n.tobytes()
+    cached = mesh.__dict__.get("_budget_sums")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    if mesh.n_faces == 0 or len(mesh.vertices) == 0:
+        sums = (0.0, 0.0, 0.0)
+    else:
+        heights = vertex_dots(mesh.vertices, n)
+        extent = float(heights.max() - heights.min())
+        cos = np.clip(vertex_dots(mesh.face_normals, n), -1.0, 1.0)
+        cos *= cos
+        np.subtract(1.0, cos, out=cos)
+        lateral = float(mesh.face_areas @ np.sqrt(cos, out=cos))
+        f = mesh.faces
+        h0, h1, h2 = heights.take(f[:, 0]), heights.take(f[:, 1]), heights.take(f[:, 2])
+        span = np.maximum(np.maximum(h0, h1), h2)  # (per column: a reduction along a length-3 axis is slow)
+        span -= np.minimum(np.minimum(h0, h1), h2)
+        sums = (extent, lateral, float(span.sum()) / max(extent, 1e-300))
+    mesh.__dict__["_budget_sums"] = (key, sums)
+    return sums
+
+
 def estimate_memory(mesh: Mesh, *, layer_height: float, sampling_distance: float, base_normal) -> dict:
     """The estimate of a run's peak memory and of its work, and their parts.
 
@@ -83,15 +110,10 @@ def estimate_memory(mesh: Mesh, *, layer_height: float, sampling_distance: float
     n = np.asarray(base_normal, dtype=float)
     n = n / np.linalg.norm(n)
     h, s = float(layer_height), float(sampling_distance)
-    heights = mesh.vertices @ n if len(mesh.vertices) else np.zeros(0)
-    extent = float(np.ptp(heights)) if len(heights) else 0.0
+    extent, lateral, crossed = _mesh_sums(mesh, n)
     layers = extent / h
-    cos = np.clip(mesh.face_normals @ n, -1.0, 1.0)
-    lateral = float(np.sum(mesh.face_areas * np.sqrt(1.0 - cos * cos)))
     per_layer = lateral / (max(extent, 1e-300) * s)  # a mean layer's loop samples (coarea formula)
     samples = FRONT_FACTOR * per_layer
-    fh = heights[mesh.faces] if mesh.n_faces else np.zeros((0, 3))
-    crossed = float(np.sum(fh.max(axis=1) - fh.min(axis=1))) / max(extent, 1e-300) if mesh.n_faces else 0.0
     est = BASE_BYTES + mesh.n_faces * PER_FACE + layers * PER_LAYER + samples * PER_SAMPLE
     points = per_layer + crossed
     return {"bytes": float(est), "layers": layers, "samples": samples, "faces": int(mesh.n_faces),

@@ -64,7 +64,7 @@ def between_faces(mesh: Mesh, lower: Plane, upper: Plane, *, faces: np.ndarray |
         if len(cand) == 0:
             return cand
         # per face corner, with the same elementwise dot as the full path (identical tests)
-        corners = mesh.triangles.take(cand, axis=0)  # (k, 3, 3); take is much faster than [] here
+        corners = mesh.corners(cand)  # (k, 3, 3); take is much faster than [] here
         a = vertex_dots(corners, lower.normal) - float(lower.origin @ lower.normal)
         b = vertex_dots(corners, upper.normal) - float(upper.origin @ upper.normal)
     # min / max over the three corners as two elementwise ops (a reduction over a
@@ -110,7 +110,7 @@ def band_faces(mesh: Mesh, plane: Plane, low: float, high: float, *, faces: np.n
         cand = np.asarray(faces, dtype=np.int64).reshape(-1)
         if len(cand) == 0:
             return cand
-        d = vertex_dots(mesh.triangles.take(cand, axis=0), plane.normal) - off
+        d = vertex_dots(mesh.corners(cand), plane.normal) - off
     d0 = np.minimum(np.minimum(d[:, 0], d[:, 1]), d[:, 2])
     d1 = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2])
     return cand[(d1 >= low) & (d0 <= high)]
@@ -286,7 +286,7 @@ def section_and_reach(
         :meth:`~nuslice.geometry.scratch.FaceScratch.isin`).
     """
     index = mesh.face_index
-    mesh.triangles, mesh.face_edges, mesh.face_neighbors  # built here, not raced by two threads
+    mesh.face_edges, mesh.face_neighbors  # built here, not raced by two threads
 
     def cut() -> Section:
         return section(mesh, plane, faces=index.near_plane(plane))
@@ -336,8 +336,12 @@ def _face_radius(mesh: Mesh, scratch: FaceScratch | None) -> float:
     """The largest distance from a face's centroid to its corners (kept on the run's scratch)."""
     r = getattr(scratch, "face_radius", None)
     if r is None:
-        t = mesh.triangles
-        r = float(np.sqrt(((t - mesh.face_centroids[:, None, :]) ** 2).sum(axis=2)).max()) if len(t) else 0.0
+        cen, r2 = mesh.face_centroids, 0.0
+        for s in range(0, mesh.n_faces, 1 << 17):  # in chunks: no (m, 3, 3) temporaries
+            ids = np.arange(s, min(s + (1 << 17), mesh.n_faces))
+            d = mesh.corners(ids) - cen[ids, None, :]
+            r2 = max(r2, float(np.einsum("kij,kij->ki", d, d).max()))
+        r = float(np.sqrt(r2))
         if scratch is not None:
             scratch.face_radius = r
     return r

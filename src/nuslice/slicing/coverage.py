@@ -49,7 +49,7 @@ def unreached_regions(mesh: Mesh, covered: np.ndarray, *, base: Plane, layers) -
     cnt = np.bincount(lab, minlength=n)
     plain = np.stack([np.bincount(lab, weights=mesh.face_centroids[faces, j], minlength=n) for j in range(3)], axis=1) / cnt[:, None]
     cen[areas <= 0] = plain[areas <= 0]
-    tri = mesh.triangles[faces]
+    tri = mesh.corners(faces)
     lo = np.full((n, 3), np.inf)
     hi = np.full((n, 3), -np.inf)
     np.minimum.at(lo, lab, tri.min(axis=1))

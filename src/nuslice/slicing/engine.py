@@ -188,7 +188,7 @@ class Tree:
         kn = np.array([self.drafts[u].plane.normal for u in ol.tolist()])
         po = np.array([self.drafts[u].below.origin for u in ol.tolist()])
         pn = np.array([self.drafts[u].below.normal for u in ol.tolist()])
-        tri = self.mesh.triangles[faces]  # (k, 3, 3)
+        tri = self.mesh.corners(faces)  # (k, 3, 3)
         tol = 1e-6 * self.mesh.scale + CAP_RTOL * self.params.layer_height
         a = np.einsum("kij,kj->ki", tri - po[:, None, :], pn)
         b = np.einsum("kij,kj->ki", tri - ko[:, None, :], kn)

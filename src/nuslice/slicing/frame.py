@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..geometry.index import PARALLEL_BUILD_MIN_FACES, build_caches, vertex_dots
+from ..geometry.index import PARALLEL_BUILD_MIN_FACES, FaceIndex, build_caches, face_order, vertex_dots
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane, plane_basis
 from ..tolerances import FRAME_RTOL
@@ -178,17 +178,45 @@ def part_frame(mesh: Mesh, origin: np.ndarray, normal: np.ndarray) -> PartFrame:
     return PartFrame(centre, np.asarray(origin, dtype=np.float64).copy(), np.array([X, Y, n]))
 
 
-def _local_mesh(mesh: Mesh, frame: PartFrame) -> Mesh:
-    """``mesh`` moved into ``frame``, with its topology, areas, turned normals and spatial index.
+class _Background:
+    """``fn()`` on a second thread for a mesh of ``PARALLEL_BUILD_MIN_FACES`` faces or more (numpy
+    releases the GIL), else at once; :meth:`result` waits for it and re-raises what it raised."""
 
-    The index of the moved vertices is built on a second thread (numpy releases the
-    GIL) while the normals are turned and the corners gathered on this one.
+    def __init__(self, fn: Callable[[], object], n_faces: int) -> None:
+        self._fn, self._value, self._error, self._thread = fn, None, None, None
+        if n_faces >= PARALLEL_BUILD_MIN_FACES:
+            self._thread = threading.Thread(target=self._run, name="nuslice-frame", daemon=True)
+            self._thread.start()
+        else:
+            self._run()
+
+    def _run(self) -> None:
+        try:
+            self._value = self._fn()
+        except BaseException as exc:  # handed to the waiting thread
+            self._error = exc
+
+    def result(self):
+        if self._thread is not None:
+            self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
+def _local_mesh(mesh: Mesh, frame: PartFrame, *, order: np.ndarray | None = None,
+                centroids: np.ndarray | None = None) -> Mesh:
+    """``mesh`` moved into ``frame``, with its topology, areas, turned normals and spatial index
+    (not the (m, 3, 3) corners: slicing gathers the corners of the faces it reads, :meth:`Mesh.corners`).
+
+    The index of the moved vertices (its faces in the given ``order``, default
+    their Morton order there) is built on a second thread (numpy releases the GIL)
+    while the normals are turned on this one.
     """
     local = Mesh(frame.to_local(mesh.vertices), mesh.faces, closed=mesh.closed)
-    worker = None
-    if mesh.n_faces >= PARALLEL_BUILD_MIN_FACES:
-        worker = threading.Thread(target=lambda: local.face_index, name="nuslice-index", daemon=True)
-        worker.start()
+    if centroids is not None:
+        local.__dict__["face_centroids"] = centroids
+    index = _Background(lambda: FaceIndex(local.vertices, local.faces, order=order), mesh.n_faces)
     for name in _TOPOLOGY:  # topology does not move: share it
         if name in mesh.__dict__:
             local.__dict__[name] = mesh.__dict__[name]
@@ -198,14 +226,12 @@ def _local_mesh(mesh: Mesh, frame: PartFrame) -> Mesh:
     # not computed again from the moved corners (half the cost of the caches on a million faces)
     n = np.asarray(mesh.face_normals)
     turned = np.stack([vertex_dots(n, frame.axes[i]) for i in range(3)], axis=1)
-    turned[~np.any(n != 0, axis=1)] = 0.0  # degenerate faces keep a zero normal
+    turned[(n[:, 0] == 0) & (n[:, 1] == 0) & (n[:, 2] == 0)] = 0.0  # degenerate faces keep a zero normal
     local.__dict__["face_areas"] = mesh.face_areas
     for name, value in (("face_normals", turned),):
         value.setflags(write=False)
         local.__dict__[name] = value
-    local.triangles
-    if worker is not None:
-        worker.join()
+    local.__dict__["face_index"] = index.result()
     return local
 
 
@@ -235,9 +261,15 @@ def _framed(mesh: Mesh, params: SliceParams) -> tuple[PartFrame, Mesh]:
     mesh.face_edges, mesh.face_neighbors  # the topology, built once and shared with the part in its frame
     mesh.face_normals, mesh.face_areas, mesh.face_centroids  # what the frame and the moved copy read
     _drop_geometry_caches(mesh, keep=("face_centroids",))
+    # the faces' order in the spatial index, from where the part stands (a rigid motion keeps
+    # neighbours near), sorted on a second thread while the frame is found on this one
+    order = _Background(lambda: face_order(mesh.vertices, mesh.faces, mesh.face_centroids), mesh.n_faces)
     frame = part_frame(mesh, params.base_origin, params.base_normal)
+    centroids = frame.to_local(mesh.face_centroids)  # moved, not computed again from the moved corners
+    centroids.setflags(write=False)
+    perm = order.result()
     _drop_geometry_caches(mesh)
-    local = _local_mesh(mesh, frame)
+    local = _local_mesh(mesh, frame, order=perm, centroids=centroids)
     build_caches(local)
     mesh.__dict__["_part_frame"] = (key, frame, local)  # like a cached property (compare runs several strategies)
     return frame, local

@@ -105,7 +105,7 @@ def _slice_region(tree, run, region: np.ndarray) -> bool:
     v = mesh.vertices[np.unique(mesh.faces[region])]
     low = v[int(np.argmin(v @ n0))]
     start = Plane(low, n0)
-    d = (mesh.triangles[region] - low) @ n0
+    d = (mesh.corners(region) - low) @ n0
     seeds = region[d.min(axis=1) <= tree.params.max_thickness + tree.eps]
     sec, hole, reg = orient_regions(section(mesh, start, faces=region, bias=-tree.eps))
     top = make_top(sec, hole, reg, start, np.union1d(seeds, sec.faces[sec.faces >= 0]), None, spacing)

@@ -125,7 +125,7 @@ def wedge_flood(
     while len(front):
         if rounds >= WEDGE_MAX_ROUNDS:
             return _wedge_components(mesh, lower, upper, allowed, seeds, pad, scratch)
-        tri = mesh.triangles.take(front, axis=0)
+        tri = mesh.corners(front)
         a = vertex_dots(tri, lower.normal) - ol
         b = vertex_dots(tri, upper.normal) - ou
         ok = _segment_meets(a, a[:, _NEXT], b, b[:, _NEXT], pad)
@@ -152,7 +152,7 @@ def _wedge_components(
     """
     allowed = unique_ids(allowed)
     k = len(allowed)
-    tri = mesh.triangles.take(allowed, axis=0)
+    tri = mesh.corners(allowed)
     a = vertex_dots(tri, lower.normal) - float(lower.origin @ lower.normal)
     b = vertex_dots(tri, upper.normal) - float(upper.origin @ upper.normal)
     edge_ok = _segment_meets(a, a[:, _NEXT], b, b[:, _NEXT], pad)
@@ -198,7 +198,7 @@ def wedge_test(mesh: Mesh, lower: Plane, upper: Plane, faces: np.ndarray, pad: f
     (so the same answer for every face), plus ``mask``. Returns ``(ok, a, b)``: (k,)
     bool and the (k, 3) distances of the corners to ``lower`` and ``upper``.
     """
-    tri = mesh.triangles.take(faces, axis=0)
+    tri = mesh.corners(faces)
     a = vertex_dots(tri, lower.normal) - float(lower.origin @ lower.normal)
     b = vertex_dots(tri, upper.normal) - float(upper.origin @ upper.normal)
     a1 = np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])

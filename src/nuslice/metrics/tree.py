@@ -16,7 +16,6 @@ loops whose points match the stored ones.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..geometry.mesh import Mesh
 from ..geometry.scratch import FaceScratch
@@ -24,6 +23,14 @@ from ..geometry.section import section
 from ..slicing.connectivity import between_faces, wedge_flood
 
 __all__ = ["assign_tree", "is_tree", "merge_parent_of"]
+
+
+def _tree(points: np.ndarray):
+    """A k-d tree of ``points`` (k, 3) float (scipy.spatial imported here: only a tree's metrics need
+    it, and its import, about 0.15 s, would be paid by every command's start)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(np.asarray(points, float))
 
 
 def is_tree(result) -> bool:
@@ -44,7 +51,7 @@ def _loop_faces(mesh: Mesh, layer, match_tol: float) -> np.ndarray:
     sec = section(mesh, layer.plane, faces=mesh.face_index.near_plane(layer.plane))
     if len(sec.points) == 0:
         return np.zeros(0, np.int64)
-    d, _ = cKDTree(np.asarray(layer.points, float)).query(sec.points, k=1)
+    d, _ = _tree(layer.points).query(sec.points, k=1)
     f = sec.faces[(d <= match_tol) & (sec.faces >= 0)]
     return np.unique(f)
 
@@ -97,7 +104,7 @@ def merge_parent_of(result, layer, points: np.ndarray) -> np.ndarray:
     lo = 0.5 * float((result.params or {}).get("min_thickness") or 0.0)
     ps = [result.layers[p] for p in layer.parents]
     pts = np.asarray(points, float).reshape(-1, 3)
-    near = np.stack([cKDTree(np.asarray(p.points, float)).query(pts, k=1)[0] for p in ps], axis=1)
+    near = np.stack([_tree(p.points).query(pts, k=1)[0] for p in ps], axis=1)
     d = np.stack([p.plane.signed_distance(pts) for p in ps], axis=1)
     under = near.argmin(axis=1)
     rows = np.arange(len(pts))

@@ -19,7 +19,6 @@ resumes on its own, limited to the material no other front reached.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..directions import fit_direction
 from ..geometry.exact import exact_loops
@@ -234,6 +233,8 @@ def plan_merge(tree, tops, own: np.ndarray | None = None) -> tuple | None:
     """
     p = tree.params
     pts = [t.sec.points if len(t.sec.points) else t.plane.origin[None, :] for t in tops]
+    from scipy.spatial import cKDTree  # here, not with the module: only merges need it (a command's start pays its import)
+
     kds = [cKDTree(a) for a in pts]  # each top's loop points, built once per plan
     w = np.array([max(len(a), 1) for a in pts], float)
     centre = (w[:, None] * np.array([t.plane.origin for t in tops])).sum(axis=0) / w.sum()

@@ -10,8 +10,6 @@ a shared edge some point of which lies above the lower plane and below the upper
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
@@ -52,6 +50,11 @@ def link_components(link: np.ndarray, pos: np.ndarray, k: int) -> tuple[int, np.
     The rows come sorted, so the graph is built as CSR directly (float64, the type
     the graph routines use): no COO matrix and no conversions per call.
     """
+    # scipy.sparse is imported here, not with the module: most runs never need it, and its import
+    # (about 0.1 s) is paid by every command's start (issue 9: lazy imports of scipy)
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
     flat = link.ravel()
     cols = pos.ravel()[flat].astype(np.int32, copy=False)
     indptr = np.zeros(k + 1, np.int64)

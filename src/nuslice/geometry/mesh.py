@@ -398,8 +398,12 @@ class Mesh:
 
     @cached_property
     def face_index(self):
-        """FaceIndex: the spatial index of the faces for plane queries (see :mod:`nuslice.geometry.index`)."""
-        return FaceIndex(self.vertices, self.faces)
+        """FaceIndex: the spatial index of the faces for plane queries (see :mod:`nuslice.geometry.index`).
+
+        Its faces go into blocks in the order kept as ``_face_order`` when the part was
+        sliced in its own frame (the same faces, sorted once), else in their Morton order.
+        """
+        return FaceIndex(self.vertices, self.faces, order=self.__dict__.get("_face_order"))
 
     @cached_property
     def boundary_edge_count(self) -> int:

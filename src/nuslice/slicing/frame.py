@@ -268,6 +268,8 @@ def _framed(mesh: Mesh, params: SliceParams) -> tuple[PartFrame, Mesh]:
     centroids = frame.to_local(mesh.face_centroids)  # moved, not computed again from the moved corners
     centroids.setflags(write=False)
     perm = order.result()
+    perm.setflags(write=False)
+    mesh.__dict__["_face_order"] = perm  # for the part's own index, if the metrics or paths build it
     _drop_geometry_caches(mesh)
     local = _local_mesh(mesh, frame, order=perm, centroids=centroids)
     build_caches(local)

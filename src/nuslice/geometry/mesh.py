@@ -35,6 +35,15 @@ def _lex_less(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (x[:, 0] < y[:, 0]) | ((x[:, 0] == y[:, 0]) & ((x[:, 1] < y[:, 1]) | ((x[:, 1] == y[:, 1]) & (x[:, 2] < y[:, 2]))))
 
 
+def _row_norms(x: np.ndarray) -> np.ndarray:
+    """(k,) float: ``np.linalg.norm(x, axis=1)`` of a (k, 3) array, bit for bit (the same sum of
+    squares in the same order), column by column: a reduction along a length-3 axis is slow."""
+    q = x[:, 0] * x[:, 0]
+    q += x[:, 1] * x[:, 1]
+    q += x[:, 2] * x[:, 2]
+    return np.sqrt(q, out=q)
+
+
 def _centroid_coordinate(x: np.ndarray, out: np.ndarray) -> None:
     """Write ``((lo + hi) + mid) / 3`` of each row of ``x`` (k, 3) float into ``out`` (k,) (strided is fine).
 
@@ -242,7 +251,7 @@ class Mesh:
     @cached_property
     def face_areas(self) -> np.ndarray:
         """(m,) float: area of every face."""
-        return _ro(0.5 * np.linalg.norm(self._cross, axis=1))
+        return _ro(0.5 * _row_norms(self._cross))
 
     @cached_property
     def face_normals(self) -> np.ndarray:
@@ -255,7 +264,7 @@ class Mesh:
         out = np.zeros_like(c)
         for s in range(0, len(c), _CHUNK):  # in chunks: the same values as over the whole array
             cc = c[s : s + _CHUNK]
-            n = np.linalg.norm(cc, axis=1)
+            n = _row_norms(cc)
             np.divide(cc, n[:, None], out=out[s : s + _CHUNK], where=(n > 0)[:, None])
         return _ro(out)
 

@@ -62,21 +62,22 @@ def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
     are added once at the end. What is left over after the last grid, at most
     ``k * g_last / 2``, is of the order of ``k**3 * max|x| * 2**-105`` for two passes.
     """
-    r = np.asarray(x, dtype=np.float64).ravel()
+    r = np.array(x, dtype=np.float64).ravel()  # a copy, worked on in place (two buffers in all)
     parts = []
+    hi = np.empty_like(r) if len(r) >= 4 else None
     for _ in range(passes):
-        m = float(np.abs(r).max()) if len(r) else 0.0
+        m = max(float(r.max()), -float(r.min())) if len(r) else 0.0  # max |r| without an |r| array
         if m == 0.0 or not math.isfinite(m):
             break
         g = math.ldexp(1.0, math.frexp(m * len(r))[1] - 52)
-        if len(r) >= 4:  # |r| < 2**50 g: adding and taking away 1.5 * 2**52 g rounds to a multiple of g, ties to even
+        if hi is not None:  # |r| < 2**50 g: adding and taking away 1.5 * 2**52 g rounds to a multiple of g, ties to even
             big = 1.5 * math.ldexp(g, 52)  # (the same multiples as np.round(r / g) * g, in two passes over r)
-            hi = r + big
+            np.add(r, big, out=hi)
             hi -= big
         else:
             hi = np.round(r / g) * g
         parts.append(float(hi.sum()))  # exact: multiples of g below 2**53 g
-        r = r - hi  # exact (Sterbenz: |r| <= g / 2)
+        r -= hi  # exact (Sterbenz: |r| <= g / 2)
     return float(math.fsum(parts)) if parts else float(np.asarray(x, dtype=np.float64).sum())
 
 
@@ -118,16 +119,28 @@ class PartFrame:
 
 def _axis_angle(u: np.ndarray, v: np.ndarray, a: np.ndarray) -> float:
     """The in-plane axis angle (radians, from ``u``) of a surface with face coordinates ``(u, v)`` and areas ``a``."""
-    z = u + 1j * v
     r2 = u * u
     r2 += v * v  # |z|**2 (only a threshold's scale below)
-    zk = z.copy()
+    z = zk = None
     for k in range(2, max(HARMONICS) + 1):
-        zk *= z
+        if k == 2:  # a * z**2 in real arithmetic (the products of complex multiplication), no complex arrays
+            re = u * u
+            re -= v * v
+            re *= a
+            im = u * v
+            im += v * u
+            im *= a
+            c, s = exact_sum(re), exact_sum(im)
+            del re, im
+        else:  # rarely reached: parts with a symmetric second moment
+            if z is None:
+                z = u + 1j * v
+                zk = z * z
+            zk *= z
+            w = a * zk
+            c, s = exact_sum(w.real), exact_sum(w.imag)
         if k not in HARMONICS:
             continue
-        w = a * zk
-        c, s = exact_sum(w.real), exact_sum(w.imag)
         # (the bound only scales a threshold: its rounding cannot change an exact sum)
         if math.hypot(c, s) <= FRAME_RTOL * float(np.sum(a * (r2 if k == 2 else r2 ** (k / 2)))):
             continue  # this harmonic vanishes: k-fold symmetric so far

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import FLAT_DEG, SUPPORT_ANGLE_DEG
+from ..geometry.index import vertex_dots
 from ..tolerances import CAP_RTOL
 from .fronts import FrontRun
 from .step import Candidate
@@ -55,6 +56,45 @@ def on_plate_foot(tree, front: FrontRun) -> bool:
     return bool((down & (h > tree.eps) & (h <= tree.params.layer_height)).any())
 
 
+def _normal_cones(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Per block of the spatial index: the unit mean normal of its faces and the cosine of the
+    half-angle of the cone about it that holds every face normal within ``FLAT_DEG`` of it.
+
+    Returns ``(axis, cos_reach)``: (b, 3) float and (b,) float; a face's normal ``f`` within
+    ``FLAT_DEG`` of a direction ``d`` implies ``axis . d >= cos_reach`` for its block. Degenerate
+    faces (zero normals) never pass the flat test and are left out; a block without any, or whose
+    normals average to nothing, reaches every direction (``cos_reach = -1``). Kept on ``mesh``.
+    """
+    hit = mesh.__dict__.get("_normal_cones")
+    if hit is not None:
+        return hit
+    bf = mesh.face_index.block_faces
+    ok = bf >= 0
+    nn = mesh.face_normals.take(np.where(ok, bf, 0), axis=0)  # (b, B, 3)
+    nn[~ok] = 0.0
+    axis = nn.sum(axis=1)
+    length = np.sqrt(np.einsum("bj,bj->b", axis, axis))
+    good = length > 0
+    axis[good] /= length[good, None]
+    cos = np.einsum("bkj,bj->bk", nn, axis)
+    cos[np.einsum("bkj,bkj->bk", nn, nn) == 0] = 1.0  # zero normals: not in the cone
+    half = np.arccos(np.clip(cos.min(axis=1), -1.0, 1.0))
+    reach = np.cos(np.minimum(np.pi, half + np.radians(FLAT_DEG) + 1e-9))  # (a hair wider: rounding)
+    reach[~good] = -1.0
+    hit = (axis, reach)
+    mesh.__dict__["_normal_cones"] = hit
+    return hit
+
+
+def _facing_down(mesh, n: np.ndarray) -> np.ndarray:
+    """(k,) int: the faces of the index blocks whose normal cone comes within ``FLAT_DEG`` of ``-n``
+    (a superset of the faces facing down along ``n`` within ``FLAT_DEG``; most parts' blocks face
+    sideways or up, so a layer's test reads a handful of blocks instead of a band of the mesh)."""
+    axis, reach = _normal_cones(mesh)
+    blocks = np.flatnonzero(vertex_dots(axis, -np.asarray(n, dtype=np.float64)) >= reach)
+    return mesh.face_index.faces_of(blocks) if len(blocks) else np.zeros(0, np.int64)
+
+
 def flat_underside(tree, front: FrontRun) -> Candidate | None:
     """A plane through the lowest flat underside within the window above ``front``'s top, if any.
 
@@ -69,10 +109,10 @@ def flat_underside(tree, front: FrontRun) -> Candidate | None:
     if top.index is None or len(top.sec.points) == 0:
         return None
     n = top.plane.normal
-    faces = mesh.face_index.between(top.plane.offset(p.min_thickness), top.plane.offset(p.max_thickness), pad=tree.eps)
+    faces = _facing_down(mesh, n)
     if len(faces) == 0:
         return None
-    faces = faces[mesh.face_normals[faces] @ n <= -np.cos(np.radians(FLAT_DEG))]
+    faces = faces[vertex_dots(mesh.face_normals.take(faces, axis=0), n) <= -np.cos(np.radians(FLAT_DEG))]
     if front.mask is not None:
         faces = faces[front.mask[faces]]
     if len(faces) == 0:

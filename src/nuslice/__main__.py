@@ -2,9 +2,11 @@
 
 import sys
 
+from .cli._allocator import tune_allocator
 from .cli._early import ignore_late, install_early
 
 install_early()
+tune_allocator()  # this process only: freed temporaries are reused, not faulted in again
 
 from .cli.main import main  # noqa: E402  (after the handlers, by design)
 

@@ -21,3 +21,12 @@ def test_the_command_line_starts_without_heavy_libraries():
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "", f"imported at start: {out.stdout.strip()}"
+
+
+def test_the_allocator_is_tuned_only_by_the_command_line():
+    """``tune_allocator`` works on glibc and is harmless elsewhere; importing the library does not call it."""
+    from nuslice.cli._allocator import tune_allocator
+
+    assert tune_allocator() in (True, False)
+    src = (Path(SRC) / "nuslice" / "__init__.py").read_text()
+    assert "tune_allocator" not in src

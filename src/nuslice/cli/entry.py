@@ -7,9 +7,11 @@ instant is honoured (one line, exit 130) instead of being swallowed by an import
 
 import sys
 
+from ._allocator import tune_allocator
 from ._early import ignore_late, install_early
 
 install_early()
+tune_allocator()  # this process only: freed temporaries are reused, not faulted in again
 
 from .main import main  # noqa: E402  (after the handlers, by design)
 

@@ -6,6 +6,23 @@ Per part: support area (45 deg) and cusp (area x cusp) of the branch-wise defaul
 split by the kind of layer the facets are in (first layer of a front, merge, grown,
 support-started, ordinary), and how much of it flat slicing would need too
 ("intrinsic": facets overhanging more than 45 deg against the base normal as well).
+
+It also estimates how much of the support no plane sequence with these layers could
+avoid (the *turn-rate bound*): a layer's plane can turn from its parent's by at most
+``atan((B - A) / w)``, ``w`` the narrowest width of its loops (a wider turn puts one
+side of the loops below ``A`` or the other above ``B``), so layer ``k``'s normal lies
+within ``theta_k = theta_parent + atan((B - A) / w_k)`` of the base normal (a first
+layer on the plate: ``atan((B - A) / w_0)``; a merge: its parents' largest; a front
+grown from a start plane or on support: unbounded). A facet of layer ``k`` that
+overhangs the base normal by more than ``45 + theta_k`` degrees overhangs every
+direction that layer could have had (the angle between two directions obeys the
+triangle inequality on the sphere). Tighter: one direction serves all of a layer's
+facets, so the support of layer ``k`` is at least the least support of its facets over
+the directions of that cone (searched on a grid); the sum over the layers is a lower
+bound for these layers' facets. It is an estimate for the layers as sliced: other
+plans have other layers, widths and counts. What it counts needs either support or
+more than one plane per layer region (pieces of one section deposited with different
+planes), which the layer model does not have.
 """
 
 from __future__ import annotations
@@ -37,6 +54,56 @@ def kind(r, k):
     if l.parent is None:
         return "on-plate"
     return "layer"
+
+
+def turn_bound(r, A: float, B: float, azimuths: int = 36) -> np.ndarray:
+    """(n,) float: the largest angle (deg) layer k's normal can make with the base normal (see the module notes)."""
+    theta = np.full(len(r.layers), np.inf)
+    phis = np.linspace(0, np.pi, azimuths, endpoint=False)
+    for k, l in enumerate(r.layers):  # layers are in print order: parents first
+        f = r.fronts[l.front] if r.fronts else None
+        pts = l.points
+        if len(pts) < 3:
+            continue
+        u, v = l.plane.basis()
+        w = min(float(np.ptp(pts @ (np.cos(a) * u + np.sin(a) * v))) for a in phis)
+        step = float(np.degrees(np.arctan2(B - A, max(w, 1e-9))))
+        if l.parents:
+            theta[k] = max(theta[p] for p in l.parents) + step
+        elif not l.support and (f is None or f.start is None):
+            theta[k] = step  # deposited on the plate: turned from the base normal
+    return theta
+
+
+def cone_support(r, m, fm, theta: np.ndarray, n0: np.ndarray, tilts: int = 10, azimuths: int = 36) -> float:
+    """Sum over the layers of the least support area (45 deg) of a layer's facets over the directions within its cone.
+
+    A closed mesh's facets (an open one's overhang either way: not handled). Facets resting on the
+    plate (``fm.on_base``) need none, as in the metrics; layers with an unbounded cone count 0.
+    """
+    sin45 = np.sin(np.radians(45))
+    u, v = np.linalg.svd(n0[None, :])[2][1:]
+    total = 0.0
+    order = np.argsort(fm.layer, kind="stable")
+    lay = fm.layer[order]
+    cuts = np.searchsorted(lay, np.arange(len(r.layers) + 1))
+    for k in range(len(r.layers)):
+        ids = order[cuts[k]:cuts[k + 1]]
+        if len(ids) == 0:
+            continue
+        a, f = fm.area[ids], m.face_normals[ids]
+        if not np.isfinite(theta[k]):
+            continue  # unbounded: it could have had any direction
+        t = np.radians(np.linspace(0, min(theta[k], 180.0), tilts))
+        ph = np.linspace(0, 2 * np.pi, azimuths, endpoint=False)
+        tt, pp = (x.ravel() for x in np.meshgrid(t, ph))
+        d = np.cos(tt)[:, None] * n0 + np.sin(tt)[:, None] * (np.cos(pp)[:, None] * u + np.sin(pp)[:, None] * v)
+        own = r.normals[k]
+        if np.degrees(np.arccos(np.clip(float(own @ n0), -1, 1))) <= theta[k]:
+            d = np.vstack([d, own])  # the layer's own direction, when inside its cone: the bound never exceeds the run
+        need = (-(f @ d.T) > sin45) & ~fm.on_base[ids, None]
+        total += float((a[:, None] * need).sum(axis=0).min())
+    return total
 
 
 def main(argv=None):
@@ -85,6 +152,13 @@ def main(argv=None):
             fr[(l.front, min(pos, 99) // 5 * 5)] += A[i]
         top = sorted(fr.items(), key=lambda x: -x[1])[:12]
         print("support by (front, layers since its first//5*5):", ", ".join(f"{k}: {100*v/tot:.2f}" for k, v in top))
+        theta = turn_bound(r, a.A, a.B)
+        lay = np.maximum(fm.layer, 0)
+        oh0 = np.degrees(np.arcsin(np.clip(-(m.face_normals @ n0), 0, 1)))
+        beyond = sup & (fm.layer >= 0) & (oh0 > 45 + theta[lay])
+        best = cone_support(r, m, fm, theta, n0)
+        print(f"turn-rate bound: {100 * A[beyond].sum() / tot:.2f} % of the part overhangs every direction its layer could have had; "
+              f"the best direction in each layer's cone still leaves {100 * best / tot:.2f} % (of the {100 * A[sup].sum() / tot:.2f} % needing support)")
         print("warnings:", [w[:100] for w in r.summary.warnings][:6])
 
 

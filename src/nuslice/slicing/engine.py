@@ -45,6 +45,7 @@ from .finish import finish
 from .fronts import Draft, FrontRun, Top, height_key, make_top, split_groups, subset_top
 from .growth import slice_unreached
 from .hints import tree_hints
+from .lookahead import first_layer
 from .marks import FaceMarks
 from .merge import resolve_waiting, try_merge
 from .params import SliceParams, make_params
@@ -264,6 +265,7 @@ class Tree:
             candidates.insert(0, Candidate("steer", front.steer, p.layer_height))
         if self.branch and not p.uniform:  # a foot on the plate, a flat underside within reach
             candidates[:0] = tree_hints(self, front)
+            candidates = first_layer(self, front, stepper, candidates)  # a foot's first layer: the better plan ahead
         spent = 0
         for cand in candidates:
             trial = Plane(top.plane.origin + cand.height * cand.direction, cand.direction)

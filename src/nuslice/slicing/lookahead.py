@@ -1,0 +1,116 @@
+"""A root front's first layer chosen by looking ahead (branch-wise slicing; docs/algorithm-notes.md, "Fronts").
+
+A foot that starts on a narrow contact and leans (the legs of an A standing on the
+plate) overhangs in its first layers, and a plane can turn only so fast: at most
+``atan((max_thickness - min_thickness) / w)`` a layer over loops ``w`` wide. The
+first layer on the plate is the one that turns fastest (the contact is narrowest
+there), yet it is laid parallel to the plate when the foot faces down near the plate
+(step ``plate``, :func:`nuslice.slicing.hints.on_plate_foot`). Here that first layer
+is chosen between two plans, each grown for a few layers and then undone:
+
+* the plate-parallel layer (the default, kept on a tie);
+* a wedge tilted towards the axis of the material just above (the Gauss fit of the
+  normals of the surface between ``LOOK_FROM`` and ``LOOK_TO`` times
+  ``max_thickness`` above the plate, walked from the foot), corrected into the window.
+
+The plan whose layers leave the smaller area needing support (facets overhanging
+their layer's normal by more than the support angle; those of the first layer rest
+on the plate) wins when it saves at least ``MIN_GAIN`` of it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..defaults import SUPPORT_ANGLE_DEG
+from .connectivity import band_components
+from .fronts import FrontRun, split_groups
+from .step import Candidate
+
+__all__ = ["first_layer", "LOOK_LAYERS"]
+
+#: Layers each plan is grown for before they are compared.
+LOOK_LAYERS = 15
+#: The band whose normals give the axis to lean towards, in ``max_thickness`` above the plate.
+LOOK_FROM, LOOK_TO = 2.0, 5.0
+#: The tilted plan wins only when it saves at least this fraction of the plate plan's support.
+MIN_GAIN = 0.15
+
+
+def first_layer(tree, front: FrontRun, stepper, candidates: list[Candidate]) -> list[Candidate]:
+    """``candidates`` for ``front``'s next layer, the first one replaced by the plan that looks better ahead.
+
+    Only for a root front's first layer on the plate when it would be laid parallel
+    to the plate (``candidates[0]`` is the ``plate`` hint); otherwise, and while a
+    plan is being tried, ``candidates`` as given (the tried plan first).
+    """
+    forced = getattr(tree, "_first_forced", None)
+    if forced is not None:
+        return [forced, *candidates[1:]]
+    if not candidates or candidates[0].name != "plate" or front.top.index is not None:
+        return candidates
+    axis = _axis(tree, front)
+    if axis is None or float(axis @ tree.base.normal) >= 1 - 1e-9:
+        return candidates
+    plans = [candidates[0], Candidate("ahead", axis, tree.params.layer_height)]
+    scores = [_try(tree, front, stepper, c) for c in plans]
+    if scores[1] is not None and scores[0] is not None and scores[1] < (1 - MIN_GAIN) * scores[0]:
+        return [plans[1], *candidates]
+    return candidates
+
+
+def _axis(tree, front: FrontRun) -> np.ndarray | None:
+    """The unit axis of the material ``LOOK_FROM .. LOOK_TO`` max_thickness above the top (None: too few faces)."""
+    p, top, mesh = tree.params, front.top, tree.mesh
+    faces = band_components(mesh, top.plane, -tree.eps, LOOK_TO * p.max_thickness, np.unique(top.seeds), front.mask)[0]
+    if len(faces):
+        faces = faces[top.plane.signed_distance(mesh.face_centroids[faces]) >= LOOK_FROM * p.max_thickness]
+    if len(faces) < 6:
+        return None
+    f, a = mesh.face_normals[faces], mesh.face_areas[faces]
+    mu = (a[:, None] * f).sum(axis=0) / max(float(a.sum()), 1e-300)
+    _, s, vt = np.linalg.svd((f - mu) * np.sqrt(a)[:, None], full_matrices=False)
+    if len(s) < 3 or s[1] < 1e-3 * s[0]:
+        return None  # the normals do not span a circle: no axis
+    d = vt[-1]
+    return d if float(d @ top.plane.normal) >= 0 else -d
+
+
+def _try(tree, front: FrontRun, stepper, cand: Candidate) -> float | None:
+    """Grow ``front`` for up to ``LOOK_LAYERS`` layers starting with ``cand``, score them, undo everything.
+
+    The score is the area (mm^2) of the faces those layers reached first that overhang
+    their layer's normal by more than the support angle (the first layer's rest on the
+    plate); None when ``cand`` gives no first layer. Growth stops early where the
+    front would split or stops.
+    """
+    saved = (list(front.drafts), list(front.tops), front.status, set(front.partners), tree._uid)
+    mark = tree.marks.begin()
+    sin = np.sin(np.radians(SUPPORT_ANGLE_DEG))
+    tree._first_forced = cand
+    try:
+        added, _ = tree.step(front, stepper)
+    finally:
+        tree._first_forced = None
+    score = None
+    if added and front.drafts and tree.drafts[front.drafts[-1]].step == cand.name:
+        for _ in range(LOOK_LAYERS - 1):
+            if front.status != "active" or len(split_groups(tree.mesh, front.top, tree.params.max_thickness, tree.eps, front.mask)) > 1:
+                break
+            if not tree.step(front, stepper)[0]:
+                break
+        score = 0.0
+        mesh = tree.mesh
+        for u in front.drafts[len(saved[0]) + 1:]:  # the first layer rests on the plate
+            got = tree.claimed.get(u)
+            if got:
+                faces = np.concatenate(got)
+                over = -(mesh.face_normals[faces] @ tree.drafts[u].plane.normal) > sin
+                score += float(mesh.face_areas[faces][over].sum())
+    for u in front.drafts[len(saved[0]):]:
+        tree.drafts.pop(u, None)
+        tree.claimed.pop(u, None)
+    front.drafts[:], front.tops[:], front.status, front.partners, tree._uid = saved[0], saved[1], saved[2], saved[3], saved[4]
+    tree.marks.undo(mark)
+    tree.marks.end()
+    return score

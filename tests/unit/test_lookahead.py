@@ -1,0 +1,99 @@
+"""A root front's first layer chosen by looking ahead (``nuslice.slicing.lookahead``, issue 8).
+
+A leg leaning 60 deg from the vertical, cut by the plate: its underside overhangs
+60 deg in flat slicing, and the front that follows it has to turn 60 deg from a
+plate-parallel start at most ``atan(2 / w)`` a layer. The tilted first layer (a
+wedge towards the leg's axis, corrected into the window) starts that turn on the
+plate, where the contact is narrowest, and is taken because its first layers leave
+less to support than the plate-parallel one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import manifold3d
+import numpy as np
+import pytest
+import trimesh
+
+import nuslice
+import nuslice.slicing.engine as engine
+from fixtures import parts as P
+from invariants import check_result
+from nuslice.metrics import part_metrics
+from nuslice.slicing import lookahead
+from nuslice.slicing.step import Candidate
+
+A, H, B = 1.0, 2.0, 3.0
+
+
+def leaning_leg(r: float = 8.0, lean: float = 60.0, length: float = 60.0) -> trimesh.Trimesh:
+    """A cylinder of radius ``r`` leaning ``lean`` deg from the vertical, cut by the plate z = 0."""
+    a = math.radians(lean)
+    c0 = np.array([0.0, 0.0, -r])
+    c1 = c0 + length * np.array([math.sin(a), 0.0, math.cos(a)])
+    m = P._to_manifold(P._cyl_between(tuple(c0), tuple(c1), r, sections=48))
+    m = m - manifold3d.Manifold.cube((400.0, 400.0, 100.0)).translate((-200.0, -200.0, -100.0))
+    tm = P._snap_bottom(P._from_manifold(m))
+    v, f = trimesh.remesh.subdivide_to_size(tm.vertices, tm.faces, max_edge=4.0)
+    return P.finish(v, f)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    tm = leaning_leg()
+    kw = dict(layer_height=H, min_thickness=A, max_thickness=B)
+    on = nuslice.slice_mesh(tm, **kw)
+    saved = engine.first_layer
+    engine.first_layer = lambda tree, front, stepper, candidates: candidates  # the plate-parallel start alone
+    try:
+        off = nuslice.slice_mesh(tm, **kw)
+    finally:
+        engine.first_layer = saved
+    flat = nuslice.slice_mesh(tm, strategy="uniform", **kw)
+    return on, off, flat
+
+
+def test_the_tilted_first_layer_is_chosen_and_in_the_window(runs):
+    on, off, _ = runs
+    check_result(on, A, B, H, require_all_sliced=True)
+    first, before = on.layers[0], off.layers[0]
+    assert before.step == "plate" and first.step == "ahead"
+    tilt = math.degrees(math.acos(float(first.plane.normal @ on.base.normal)))
+    assert 2.0 < tilt < 20.0  # towards the leg (a turn the window allows over the contact), not along it
+    assert float(first.plane.normal[0]) > 0  # the leg leans towards +x
+    assert A - 0.005 * H <= first.thickness_min <= first.thickness_max <= B + 0.005 * H
+
+
+def test_looking_ahead_leaves_less_support_and_staircase(runs):
+    on, off, flat = runs
+    pon, poff, pflat = part_metrics(on), part_metrics(off), part_metrics(flat)
+    assert pon.unsliced_area_mm2 == 0 and poff.unsliced_area_mm2 == 0
+    # measured: support 1.28 -> 0.71 % (flat 10.13 %), cusp 0.456 -> 0.392 mm (flat 0.919)
+    assert pon.support_area_mm2 <= 0.7 * poff.support_area_mm2, (pon.support_area_fraction, poff.support_area_fraction)
+    assert pon.support_area_mm2 <= 0.1 * pflat.support_area_mm2
+    assert pon.cusp_mean <= poff.cusp_mean and pon.cusp_mean <= 0.5 * pflat.cusp_mean
+
+
+def test_the_trials_leave_nothing_behind(runs):
+    # the plans are grown and undone: the stack equals one sliced with the winning plan taken without trials
+    on, _, _ = runs
+    tm = leaning_leg()
+
+    def no_trials(tree, front, stepper, candidates):
+        if candidates and candidates[0].name == "plate" and front.top.index is None:
+            return [Candidate("ahead", lookahead._axis(tree, front), H), *candidates]
+        return candidates
+
+    saved = engine.first_layer
+    engine.first_layer = no_trials
+    try:
+        again = nuslice.slice_mesh(tm, layer_height=H, min_thickness=A, max_thickness=B)
+    finally:
+        engine.first_layer = saved
+    assert again.layers[0].step == "ahead"
+    assert len(again.layers) == len(on.layers)
+    for a, b in zip(again.layers, on.layers, strict=True):
+        assert a.parents == b.parents and a.step == b.step and a.front == b.front
+        assert np.array_equal(a.points, b.points) and np.array_equal(a.plane.normal, b.plane.normal)

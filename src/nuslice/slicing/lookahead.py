@@ -51,20 +51,29 @@ def first_layer(tree, front: FrontRun, stepper, candidates: list[Candidate]) -> 
         return candidates
     axis = _axis(tree, front)
     if axis is None or float(axis @ tree.base.normal) >= 1 - 1e-9:
+        return candidates  # no axis, or straight up: the plate plan
+    plate = _try(tree, front, stepper, candidates[0])
+    if plate is None or plate <= 0:
         return candidates
-    plans = [candidates[0], Candidate("ahead", axis, tree.params.layer_height)]
-    scores = [_try(tree, front, stepper, c) for c in plans]
-    if scores[1] is not None and scores[0] is not None and scores[1] < (1 - MIN_GAIN) * scores[0]:
-        return [plans[1], *candidates]
-    return candidates
+    ahead = Candidate("ahead", axis, tree.params.layer_height)
+    score = _try(tree, front, stepper, ahead, (1 - MIN_GAIN) * plate)
+    return [ahead, *candidates] if score is not None and score < (1 - MIN_GAIN) * plate else candidates
 
 
 def _axis(tree, front: FrontRun) -> np.ndarray | None:
-    """The unit axis of the material ``LOOK_FROM .. LOOK_TO`` max_thickness above the top (None: too few faces)."""
+    """The unit axis of the material ``LOOK_FROM .. LOOK_TO`` max_thickness above the top.
+
+    None when there are too few faces, or when no face up to ``LOOK_TO`` max_thickness
+    above the plate overhangs the base normal by more than the support angle (nothing
+    for a tilted first layer to save: no plans are tried).
+    """
     p, top, mesh = tree.params, front.top, tree.mesh
     faces = band_components(mesh, top.plane, -tree.eps, LOOK_TO * p.max_thickness, np.unique(top.seeds), front.mask)[0]
+    h = top.plane.signed_distance(mesh.face_centroids[faces]) if len(faces) else np.zeros(0)
+    if not (-(mesh.face_normals[faces[h > p.layer_height]] @ tree.base.normal) > np.sin(np.radians(SUPPORT_ANGLE_DEG))).any():
+        return None
     if len(faces):
-        faces = faces[top.plane.signed_distance(mesh.face_centroids[faces]) >= LOOK_FROM * p.max_thickness]
+        faces = faces[h >= LOOK_FROM * p.max_thickness]
     if len(faces) < 6:
         return None
     f, a = mesh.face_normals[faces], mesh.face_areas[faces]
@@ -76,13 +85,14 @@ def _axis(tree, front: FrontRun) -> np.ndarray | None:
     return d if float(d @ top.plane.normal) >= 0 else -d
 
 
-def _try(tree, front: FrontRun, stepper, cand: Candidate) -> float | None:
+def _try(tree, front: FrontRun, stepper, cand: Candidate, stop: float = np.inf) -> float | None:
     """Grow ``front`` for up to ``LOOK_LAYERS`` layers starting with ``cand``, score them, undo everything.
 
     The score is the area (mm^2) of the faces those layers reached first that overhang
     their layer's normal by more than the support angle (the first layer's rest on the
     plate); None when ``cand`` gives no first layer. Growth stops early where the
-    front would split or stops.
+    front would split or stops, and once the score reaches ``stop`` (it only grows:
+    the plan has lost).
     """
     saved = (list(front.drafts), list(front.tops), front.status, set(front.partners), tree._uid)
     mark = tree.marks.begin()
@@ -94,19 +104,13 @@ def _try(tree, front: FrontRun, stepper, cand: Candidate) -> float | None:
         tree._first_forced = None
     score = None
     if added and front.drafts and tree.drafts[front.drafts[-1]].step == cand.name:
+        score = 0.0  # the first layer rests on the plate
         for _ in range(LOOK_LAYERS - 1):
-            if front.status != "active" or len(split_groups(tree.mesh, front.top, tree.params.max_thickness, tree.eps, front.mask)) > 1:
+            if score >= stop or front.status != "active" or len(split_groups(tree.mesh, front.top, tree.params.max_thickness, tree.eps, front.mask)) > 1:
                 break
             if not tree.step(front, stepper)[0]:
                 break
-        score = 0.0
-        mesh = tree.mesh
-        for u in front.drafts[len(saved[0]) + 1:]:  # the first layer rests on the plate
-            got = tree.claimed.get(u)
-            if got:
-                faces = np.concatenate(got)
-                over = -(mesh.face_normals[faces] @ tree.drafts[u].plane.normal) > sin
-                score += float(mesh.face_areas[faces][over].sum())
+            score += _overhanging(tree, front.drafts[-1], sin)
     for u in front.drafts[len(saved[0]):]:
         tree.drafts.pop(u, None)
         tree.claimed.pop(u, None)
@@ -114,3 +118,13 @@ def _try(tree, front: FrontRun, stepper, cand: Candidate) -> float | None:
     tree.marks.undo(mark)
     tree.marks.end()
     return score
+
+
+def _overhanging(tree, uid: int, sin: float) -> float:
+    """Area (mm^2) of the faces layer ``uid`` reached first that overhang its normal by more than ``asin(sin)``."""
+    got = tree.claimed.get(uid)
+    if not got:
+        return 0.0
+    faces = np.concatenate(got)
+    over = -(tree.mesh.face_normals[faces] @ tree.drafts[uid].plane.normal) > sin
+    return float(tree.mesh.face_areas[faces][over].sum())

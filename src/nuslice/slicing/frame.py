@@ -119,28 +119,17 @@ class PartFrame:
 
 def _axis_angle(u: np.ndarray, v: np.ndarray, a: np.ndarray) -> float:
     """The in-plane axis angle (radians, from ``u``) of a surface with face coordinates ``(u, v)`` and areas ``a``."""
+    z = u + 1j * v  # (complex arithmetic: numpy's complex product rounds as it does; written out in real
+    # products it may differ in the last place, and the frame, hence every layer, with it)
     r2 = u * u
     r2 += v * v  # |z|**2 (only a threshold's scale below)
-    z = zk = None
+    zk = z.copy()
     for k in range(2, max(HARMONICS) + 1):
-        if k == 2:  # a * z**2 in real arithmetic (the products of complex multiplication), no complex arrays
-            re = u * u
-            re -= v * v
-            re *= a
-            im = u * v
-            im += v * u
-            im *= a
-            c, s = exact_sum(re), exact_sum(im)
-            del re, im
-        else:  # rarely reached: parts with a symmetric second moment
-            if z is None:
-                z = u + 1j * v
-                zk = z * z
-            zk *= z
-            w = a * zk
-            c, s = exact_sum(w.real), exact_sum(w.imag)
+        zk *= z
         if k not in HARMONICS:
             continue
+        w = a * zk
+        c, s = exact_sum(w.real), exact_sum(w.imag)
         # (the bound only scales a threshold: its rounding cannot change an exact sum)
         if math.hypot(c, s) <= FRAME_RTOL * float(np.sum(a * (r2 if k == 2 else r2 ** (k / 2)))):
             continue  # this harmonic vanishes: k-fold symmetric so far

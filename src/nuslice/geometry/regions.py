@@ -13,7 +13,7 @@ import numpy as np
 
 from .section import Section
 
-__all__ = ["signed_areas", "classify_loops", "orient_regions"]
+__all__ = ["signed_areas", "classify_loops", "nesting_closure", "orient_regions"]
 
 
 def signed_areas(sec: Section) -> np.ndarray:
@@ -30,8 +30,41 @@ def signed_areas(sec: Section) -> np.ndarray:
     return area
 
 
-def classify_loops(sec: Section) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def nesting_closure(sec: Section, seeds: np.ndarray) -> np.ndarray:
+    """(l,) bool: the closed loops that may nest with ``seeds`` (l,) bool, transitively.
+
+    A loop inside another lies inside its bounding box, so two loops whose boxes
+    (in the plane's axes) do not meet never nest. Starting from the closed seed
+    loops, every closed loop whose box meets a box already taken is taken, until
+    nothing changes: no loop outside the answer contains, or lies inside, a loop
+    of it. :func:`classify_loops` limited to these loops (``among``) gives every
+    one of them the hole flag and region of the whole section.
+    """
+    closed = np.flatnonzero(sec.closed)
+    out = np.zeros(sec.n_loops, bool)
+    take = np.asarray(seeds, bool)[closed]
+    if not take.any() or take.all():
+        out[closed[take]] = True
+        return out
+    p2 = sec.plane.to_2d(sec.points)
+    lo, hi = np.minimum.reduceat(p2, sec.offsets[:-1], axis=0)[closed], np.maximum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
+    tol = 1e-9 * float(np.abs(p2).max(initial=1.0))
+    meet = np.all((lo[:, None, :] <= hi[None, :, :] + tol) & (hi[:, None, :] >= lo[None, :, :] - tol), axis=2)
+    while True:
+        more = take | meet[take].any(axis=0)
+        if (more == take).all():
+            break
+        take = more
+    out[closed[take]] = True
+    return out
+
+
+def classify_loops(sec: Section, among: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Find holes and regions.
+
+    ``among`` (l,) bool limits the work to those loops (a set closed under
+    nesting, see :func:`nesting_closure`): the others are left as outer loops of
+    their own region.
 
     Returns
     -------
@@ -49,7 +82,7 @@ def classify_loops(sec: Section) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     area = signed_areas(sec)
     hole = np.zeros(n, bool)
     region = np.arange(n)
-    closed = np.flatnonzero(sec.closed)
+    closed = np.flatnonzero(sec.closed if among is None else sec.closed & among)
     if len(closed) <= 1:
         return hole, region, area
     p2 = sec.plane.to_2d(sec.points)
@@ -87,15 +120,18 @@ def classify_loops(sec: Section) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return hole, region, area
 
 
-def orient_regions(sec: Section) -> tuple[Section, np.ndarray, np.ndarray]:
+def orient_regions(sec: Section, among: np.ndarray | None = None) -> tuple[Section, np.ndarray, np.ndarray]:
     """Reorient loops to the convention (outer counter-clockwise, holes clockwise).
 
     Returns the re-oriented section, ``hole`` (l,) bool and ``region`` (l,) int.
     On a closed, outward-oriented mesh the section already follows the convention
-    and nothing is reversed.
+    and nothing is reversed. With ``among`` (see :func:`classify_loops`) only those
+    loops are classified and re-oriented; the others keep their walking order.
     """
-    hole, region, area = classify_loops(sec)
+    hole, region, area = classify_loops(sec, among)
     wrong = sec.closed & (((area < 0) & ~hole) | ((area > 0) & hole))
+    if among is not None:
+        wrong &= among
     if wrong.any():
         sec = sec.reversed_loops(wrong)
     return sec, hole, region

@@ -15,7 +15,7 @@ import numpy as np
 from ..geometry.exact import exact_loops
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane
-from ..geometry.regions import orient_regions, signed_areas
+from ..geometry.regions import nesting_closure, orient_regions, signed_areas
 from ..geometry.scratch import FaceScratch, unique_ids
 from ..geometry.section import Section, section
 from ..tolerances import CAP_FALLBACK_RTOL, CAP_RTOL
@@ -102,7 +102,8 @@ def keep_connected(sec: Section, reached: np.ndarray, scratch: FaceScratch):
     loop_hit = np.maximum.reduceat(touch.astype(np.int8), sec.offsets[:-1]).astype(bool)
     if not loop_hit.any():
         return None
-    sec, hole, region = orient_regions(sec)
+    # only the loops that may nest with a reached one are classified (the others are never kept)
+    sec, hole, region = orient_regions(sec, nesting_closure(sec, loop_hit))
     keep_region = np.zeros(sec.n_loops, bool)
     keep_region[region[loop_hit]] = True
     keep = keep_region[region]

@@ -20,6 +20,7 @@ import numpy as np
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh, face_components
 from ..geometry.plane import Plane
+from ..geometry.regions import classify_loops
 from ..geometry.scratch import FaceScratch, unique_ids
 from ..geometry.section import Section, section
 from .wedge import link_components, wedge_flood, wedge_walk
@@ -305,14 +306,16 @@ def section_and_reach(
 
 
 def _section_near(mesh: Mesh, plane: Plane, reached: np.ndarray, pad: float, scratch: FaceScratch | None) -> Section:
-    """The section of ``plane`` from the faces near the box of ``reached`` (the whole section if a loop is cut open).
+    """The section of ``plane`` from the faces near the box of ``reached`` (the whole section if need be).
 
     The loops a front keeps touch the faces its walk reached; an accepted layer's
     loops lie on reached faces altogether, so the box around them holds every face
     of those loops and of the holes inside them. Faces are kept by their centroid,
     the box grown by the mesh's largest face radius (so no face reaching into it is
-    left out). A loop the box cuts (a trial plane whose loops leave the walk) comes
-    out open: then the whole section is taken.
+    left out). A loop the box cuts comes out open: a neighbouring branch's loop
+    passing the box is dropped when :func:`_drop_open` shows that it cannot change
+    the regions kept; otherwise (a trial plane whose loops leave the walk) the whole
+    section is taken.
     """
     index = mesh.face_index
     if len(reached):
@@ -329,7 +332,47 @@ def _section_near(mesh: Mesh, plane: Plane, reached: np.ndarray, pad: float, scr
                 sec = section(mesh, plane, faces=kept)
                 if bool(np.all(sec.closed)) or not mesh.closed:
                     return sec
+                sec = _drop_open(sec, reached, grow, scratch)
+                if sec is not None:
+                    return sec
     return section(mesh, plane, faces=index.near_plane(plane))
+
+
+def _drop_open(sec: Section, reached: np.ndarray, grow: float, scratch: FaceScratch | None) -> Section | None:
+    """``sec`` without its open chains when the regions :func:`~nuslice.slicing.cut.keep_connected` keeps stay the same; else None.
+
+    ``sec`` is a closed mesh's section from the faces in a box, ``reached`` the
+    walk's faces (all inside the box). The loops kept are the regions of the
+    loops on reached faces ("hit" loops). An open chain is a piece of a loop
+    that leaves the box; leaving it out changes nothing kept when
+
+    * it is not hit (a hit loop must be whole);
+    * none of its points lies in the box of the hit loops (grown by ``grow``): a
+      hole of a hit loop lies inside that loop, so it is not one;
+    * every hit loop runs as its nesting without the chains says (counter-clockwise
+      outer loops, clockwise holes): on a closed, outward-oriented mesh a loop directly inside
+      another runs the other way, so a hit loop enclosed by a dropped loop (the
+      hole of a region whose outer loop leaves the box) would show as an outer
+      loop running clockwise. A hit loop at even depth inside dropped loops is
+      an outer loop either way.
+    """
+    sc = scratch if scratch is not None else FaceScratch(int(max(sec.faces.max(initial=0), reached.max(initial=0))) + 1)
+    touch = sc.isin(sec.faces, reached).astype(np.int8)
+    hit = np.maximum.reduceat(touch, sec.offsets[:-1]).astype(bool) if len(touch) else np.zeros(sec.n_loops, bool)
+    if (hit & ~sec.closed).any() or not hit.any():
+        return None
+    loop_of = np.repeat(np.arange(sec.n_loops), np.diff(sec.offsets))
+    hp = sec.points[hit[loop_of]]
+    lo, hi = hp.min(axis=0) - grow, hp.max(axis=0) + grow
+    op = sec.points[~sec.closed[loop_of]]
+    if np.all((op >= lo) & (op <= hi), axis=1).any():
+        return None
+    out = sec.subset(np.flatnonzero(sec.closed))
+    hit = hit[sec.closed]
+    hole, _, area = classify_loops(out)
+    if ((area[hit] < 0) != hole[hit]).any():
+        return None
+    return out
 
 
 def _face_radius(mesh: Mesh, scratch: FaceScratch | None) -> float:

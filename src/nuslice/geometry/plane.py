@@ -40,7 +40,10 @@ def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a[int(np.argmin(np.abs(n)))] = 1.0
     u = a - n * (a @ n)
     u /= np.linalg.norm(u)
-    v = np.cross(n, u)
+    # n x u written out (the products and differences of np.cross, in its order: the same bits)
+    n0, n1, n2 = float(n[0]), float(n[1]), float(n[2])
+    u0, u1, u2 = float(u[0]), float(u[1]), float(u[2])
+    v = np.array([n1 * u2 - n2 * u1, n2 * u0 - n0 * u2, n0 * u1 - n1 * u0])
     return u, v
 
 

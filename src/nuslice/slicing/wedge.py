@@ -190,7 +190,9 @@ def _edge_links(a: np.ndarray, b: np.ndarray, pad: float) -> np.ndarray:
     rest = ~link
     if rest.any():
         a0, a1, b0, b1 = a[rest], an[rest], b[rest], bn[rest]
-        link[rest] = _segment_meets(a0, a1, b0, b1, pad) | _segment_meets(a1, a0, b1, b0, pad)
+        k = len(a0)
+        both = _segment_meets(np.concatenate([a0, a1]), np.concatenate([a1, a0]), np.concatenate([b0, b1]), np.concatenate([b1, b0]), pad)
+        link[rest] = both[:k] | both[k:]  # one call for both ways round (the same elementwise tests)
     return link
 
 

@@ -47,3 +47,13 @@ def test_owner_mask_is_the_eager_mask():
     faces = np.array([6, 0, 2, 5, 1])
     assert np.array_equal(mask.take(faces), np.isin(owner, [-1, 0, 3])[faces])
     assert np.array_equal(mask[faces], mask.take(faces))
+
+
+def test_owner_mask_is_isin_for_every_owner():
+    # owners from -1 to beyond every id (fronts started after the mask was made)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        owner = rng.integers(-1, 30, size=200)
+        ids = [-1, *rng.choice(20, size=int(rng.integers(0, 6)), replace=False).tolist()]
+        faces = rng.integers(0, 200, size=90)
+        assert np.array_equal(OwnerMask(owner, ids).take(faces), np.isin(owner[faces], ids))

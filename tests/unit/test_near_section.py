@@ -19,7 +19,7 @@ from fixtures import parts
 
 from nuslice import examples
 from nuslice.geometry import Mesh, Plane
-from nuslice.geometry.regions import classify_loops, nesting_closure
+from nuslice.geometry.regions import classify_loops, inside_loops, nesting_closure
 from nuslice.geometry.scratch import FaceScratch
 from nuslice.geometry.section import section
 from nuslice.slicing import connectivity
@@ -112,3 +112,17 @@ def test_classification_on_the_nesting_closure_is_the_whole_one(part):
             assert not among[region[~among & sec.closed]].any() or (region[~among & sec.closed] == np.flatnonzero(~among & sec.closed)).all()
             n_closure += int(among.sum() < sec.closed.sum())
     assert n_closure > 0  # some closures left loops out
+
+
+def test_inside_loops_of_a_section_with_a_hole():
+    # a hollow tube cut across: the point in the wall is inside the outer loop only
+    tube = Mesh.from_trimesh(parts.hollow_tube(r_out=12.0, r_in=8.0, height=40.0))
+    lo, hi = tube.bounds
+    c = 0.5 * (lo + hi)
+    sec = section(tube, Plane(c, [0.0, 0.0, 1.0]))
+    hole, region, area = classify_loops(sec)
+    outer, inner = int(np.flatnonzero(~hole)[0]), int(np.flatnonzero(hole)[0])
+    pts = c + np.array([[10.0, 0, 0], [0, 0, 0], [20.0, 0, 0], [0, -10.0, 0]])
+    assert inside_loops(sec, [outer], pts).tolist() == [True, True, False, True]
+    assert inside_loops(sec, [inner], pts).tolist() == [False, True, False, False]
+    assert inside_loops(sec, [], pts).tolist() == [False] * 4

@@ -13,7 +13,7 @@ import numpy as np
 
 from .section import Section
 
-__all__ = ["signed_areas", "classify_loops", "nesting_closure", "orient_regions"]
+__all__ = ["signed_areas", "classify_loops", "inside_loops", "nesting_closure", "orient_regions"]
 
 
 def signed_areas(sec: Section) -> np.ndarray:
@@ -56,6 +56,27 @@ def nesting_closure(sec: Section, seeds: np.ndarray) -> np.ndarray:
             break
         take = more
     out[closed[take]] = True
+    return out
+
+
+def inside_loops(sec: Section, loops: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(k,) bool: whether each of ``points`` (k, 3), taken in the plane, lies inside one of the closed ``loops`` of ``sec``."""
+    import shapely
+
+    pts = np.asarray(points, float).reshape(-1, 3)
+    out = np.zeros(len(pts), bool)
+    if len(pts) == 0:
+        return out
+    p2, q2 = sec.plane.to_2d(sec.points), sec.plane.to_2d(pts)
+    for i in np.asarray(loops, np.int64).reshape(-1):
+        ring = p2[sec.offsets[i] : sec.offsets[i + 1]]
+        near = ~out & np.all((q2 >= ring.min(axis=0)) & (q2 <= ring.max(axis=0)), axis=1)
+        if not near.any() or len(ring) < 3:
+            continue
+        poly = shapely.Polygon(ring)
+        if not poly.is_valid:
+            poly = shapely.make_valid(poly)
+        out[near] = shapely.contains_xy(poly, q2[near, 0], q2[near, 1])
     return out
 
 

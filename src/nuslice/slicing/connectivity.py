@@ -20,7 +20,7 @@ import numpy as np
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh, face_components
 from ..geometry.plane import Plane
-from ..geometry.regions import classify_loops
+from ..geometry.regions import classify_loops, inside_loops, nesting_closure
 from ..geometry.scratch import FaceScratch, unique_ids
 from ..geometry.section import Section, section
 from .wedge import link_components, wedge_flood, wedge_walk
@@ -332,13 +332,13 @@ def _section_near(mesh: Mesh, plane: Plane, reached: np.ndarray, pad: float, scr
                 sec = section(mesh, plane, faces=kept)
                 if bool(np.all(sec.closed)) or not mesh.closed:
                     return sec
-                sec = _drop_open(sec, reached, grow, scratch)
+                sec = _drop_open(sec, reached, scratch)
                 if sec is not None:
                     return sec
     return section(mesh, plane, faces=index.near_plane(plane))
 
 
-def _drop_open(sec: Section, reached: np.ndarray, grow: float, scratch: FaceScratch | None) -> Section | None:
+def _drop_open(sec: Section, reached: np.ndarray, scratch: FaceScratch | None) -> Section | None:
     """``sec`` without its open chains when the regions :func:`~nuslice.slicing.cut.keep_connected` keeps stay the same; else None.
 
     ``sec`` is a closed mesh's section from the faces in a box, ``reached`` the
@@ -347,30 +347,27 @@ def _drop_open(sec: Section, reached: np.ndarray, grow: float, scratch: FaceScra
     that leaves the box; leaving it out changes nothing kept when
 
     * it is not hit (a hit loop must be whole);
-    * none of its points lies in the box of the hit loops (grown by ``grow``): a
-      hole of a hit loop lies inside that loop, so it is not one;
     * every hit loop runs as its nesting without the chains says (counter-clockwise
       outer loops, clockwise holes): on a closed, outward-oriented mesh a loop directly inside
       another runs the other way, so a hit loop enclosed by a dropped loop (the
       hole of a region whose outer loop leaves the box) would show as an outer
       loop running clockwise. A hit loop at even depth inside dropped loops is
-      an outer loop either way.
+      an outer loop either way;
+    * its first point lies outside the outer loop of every kept region: a hole
+      of that region lies wholly inside it (the loops of a closed mesh do not cross).
     """
     sc = scratch if scratch is not None else FaceScratch(int(max(sec.faces.max(initial=0), reached.max(initial=0))) + 1)
     touch = sc.isin(sec.faces, reached).astype(np.int8)
     hit = np.maximum.reduceat(touch, sec.offsets[:-1]).astype(bool) if len(touch) else np.zeros(sec.n_loops, bool)
     if (hit & ~sec.closed).any() or not hit.any():
         return None
-    loop_of = np.repeat(np.arange(sec.n_loops), np.diff(sec.offsets))
-    hp = sec.points[hit[loop_of]]
-    lo, hi = hp.min(axis=0) - grow, hp.max(axis=0) + grow
-    op = sec.points[~sec.closed[loop_of]]
-    if np.all((op >= lo) & (op <= hi), axis=1).any():
-        return None
     out = sec.subset(np.flatnonzero(sec.closed))
+    firsts = sec.points[sec.offsets[:-1][~sec.closed]]
     hit = hit[sec.closed]
-    hole, _, area = classify_loops(out)
+    hole, region, area = classify_loops(out, nesting_closure(out, hit))
     if ((area[hit] < 0) != hole[hit]).any():
+        return None
+    if inside_loops(out, unique_ids(region[hit]), firsts).any():
         return None
     return out
 

@@ -74,9 +74,14 @@ class OwnerMask:
     def __init__(self, owner: np.ndarray, ids) -> None:
         self.owner = owner
         self.ids = np.asarray(sorted(ids), np.int64)
+        # owners are -1 or front ids: a table indexed by owner + 1, with a last False entry for
+        # owners above every id (a front started later); np.isin's answer without its sort
+        self._table = np.zeros(int(self.ids.max(initial=-1)) + 3, bool)
+        self._table[self.ids + 1] = True
 
     def take(self, faces: np.ndarray) -> np.ndarray:
-        return np.isin(self.owner.take(faces), self.ids)
+        o = self.owner.take(faces) + 1
+        return self._table.take(np.minimum(o, len(self._table) - 1))
 
     def __getitem__(self, faces: np.ndarray) -> np.ndarray:
         return self.take(np.asarray(faces, np.int64))

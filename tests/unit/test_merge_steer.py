@@ -1,4 +1,8 @@
-"""Merge steering skips the trials whose outcome is known, and gives the layers it gave with every trial made."""
+"""Merge steering skips the trials whose outcome is known, and gives the layers it gave with every trial made.
+
+Merge planning limits a walk by an earlier whole walk of the same top at a higher parallel plane, and gives
+the layers it gave without.
+"""
 
 from __future__ import annotations
 
@@ -69,3 +73,30 @@ def test_skipped_trials_on_a_real_part_keep_the_layers(monkeypatch):
     assert fast == full
     assert c_fast["steer"] == c_full["steer"] > 0
     assert c_fast["regrow"] < c_full["regrow"] and c_fast["plan"] < c_full["plan"]
+
+
+def _layers_with_certificates(tm, monkeypatch, *, use: bool) -> tuple[str, int]:
+    """The layers file of ``tm`` (time blanked) and how many walks a certificate cut short or saved."""
+    used = [0]
+    cert = M._certificate
+
+    def counted(*a, **k):
+        c = cert(*a, **k)
+        used[0] += c is not None
+        return c if use else None
+
+    with monkeypatch.context() as m:
+        m.setattr(M, "_certificate", counted)
+        r = nuslice.slice_mesh(tm, layer_height=H, min_thickness=A, max_thickness=B)
+    return _TIME.sub('"time_s": 0', dumps(r)), used[0]
+
+
+@pytest.mark.parametrize("part", ["arch", "inverted_y", "collector"])
+def test_walk_certificates_keep_the_layers(part, monkeypatch):
+    # a merge plan's walks limited by an earlier whole walk at a higher parallel plane give the same plan
+    tm = nuslice.examples.collector() if part == "collector" else getattr(P, part)()
+    fast, n_used = _layers_with_certificates(tm, monkeypatch, use=True)
+    full, _ = _layers_with_certificates(tm, monkeypatch, use=False)
+    assert fast == full  # the same layers file, byte for byte
+    if part == "collector":
+        assert n_used > 0  # the certificates were used (branches_16: benchmarks/same_layers_branched.py)

@@ -111,17 +111,17 @@ def resolve_waiting(tree) -> bool:
 
 
 # ---------------------------------------------------------------------- planning
-def _evaluate(tree, plane: Plane, tops, kds, own: np.ndarray | None = None):
+def _evaluate(tree, plane: Plane, tops, kds, own: np.ndarray | None = None, certs: dict | None = None):
     """Kept loops of ``plane`` over the tops, thickness to the top under each point, worst violation.
 
     ``own`` (a face mask: ``own.take(faces)``, e.g. an :class:`~nuslice.slicing.marks.OwnerMask`): the faces the merge may walk (not reached by a front outside
-    the group): a merge plane never takes the loops of another branch.
+    the group): a merge plane never takes the loops of another branch. ``certs``: see :func:`_walks`.
     """
     mesh = tree.mesh
     sec = section(mesh, plane, faces=mesh.face_index.near_plane(plane))
     # only which loops the walks reach matters here: they stop once every loop they can reach is
     # reached (``cut.reached`` is then a part of the faces; merge() walks the chosen plane in full)
-    kept = keep_connected(sec, _walks(tree, plane, tops, own, sec), tree.scratch)
+    kept = keep_connected(sec, _walks(tree, plane, tops, own, sec, certs), tree.scratch)
     if kept is None:
         return None
     cut = kept[0]
@@ -140,13 +140,20 @@ def _evaluate(tree, plane: Plane, tops, kds, own: np.ndarray | None = None):
     return worst, cut, plane, t, under
 
 
-def _walks(tree, plane: Plane, tops, own, sec=None) -> np.ndarray:
+def _walks(tree, plane: Plane, tops, own, sec=None, certs: dict | None = None) -> np.ndarray:
     """The faces between each top and ``plane`` reached from its seeds (sorted, no repeats).
 
     With ``sec`` (the plane's section), each walk stops once it has reached every loop
     of ``sec`` that it can reach and no earlier walk reached (a loop it cannot reach
     has no face between its top and the plane, or none in ``own``); a top with no
     such loop is not walked. The loops reached are the same as with the full walks.
+
+    ``certs`` (one dict per merge plan: the tops and ``own`` stay the same) keeps, per
+    top, the whole walk of every evaluation whose walk reached all it could (it did
+    not stop at its goal). A plane parallel to such a plane and lower along its
+    normal (by more than the walk's pad) has a wedge inside that one's, so its walk
+    from the same top reaches only faces of that walk: the loops with no face in
+    it are left out of the goal (the walk stops sooner, or is not made at all).
     """
     mesh, eps = tree.mesh, tree.eps
     if sec is not None:
@@ -154,11 +161,15 @@ def _walks(tree, plane: Plane, tops, own, sec=None) -> np.ndarray:
         loop_of = np.repeat(np.arange(sec.n_loops), np.diff(sec.offsets))[f >= 0]
         f = f[f >= 0]
         hit = np.zeros(sec.n_loops, bool)
+    off = float(plane.origin @ plane.normal)
     out = []
-    for t in tops:
+    for j, t in enumerate(tops):
         goal = None
         if sec is not None:
             ok = wedge_test(mesh, t.plane, plane, f, eps, own)[0] & ~hit[loop_of]
+            cert = _certificate(certs, j, plane, off, eps)
+            if cert is not None and ok.any():
+                ok &= tree.scratch.isin(f, cert)
             if not ok.any():
                 continue
             goal = (f[ok], loop_of[ok])
@@ -166,7 +177,18 @@ def _walks(tree, plane: Plane, tops, own, sec=None) -> np.ndarray:
         out.append(r)
         if sec is not None:
             hit[loop_of[tree.scratch.isin(f, r)]] = True
+            if certs is not None and not hit[loop_of[ok]].all():  # the whole walk: a certificate for lower planes
+                certs.setdefault(j, []).append((plane.normal, off, r))
     return unique_ids(np.concatenate(out)) if out else np.zeros(0, np.int64)
+
+
+def _certificate(certs: dict | None, j: int, plane: Plane, off: float, pad: float) -> np.ndarray | None:
+    """The smallest whole walk of top ``j`` at a plane parallel to ``plane`` and above it by more than ``pad`` (None if none)."""
+    best = None
+    for normal, o, r in (certs or {}).get(j, ()):
+        if o > off + pad and np.array_equal(normal, plane.normal) and (best is None or len(r) < len(best)):
+            best = r
+    return best
 
 
 def _under(pts: np.ndarray, tops, kds, lo: float) -> tuple:
@@ -240,14 +262,15 @@ def plan_merge(tree, tops, own: np.ndarray | None = None) -> tuple | None:
     centre = (w[:, None] * np.array([t.plane.origin for t in tops])).sum(axis=0) / w.sum()
     mid = 0.5 * (p.min_thickness + p.max_thickness)
     best = None
+    certs: dict = {}  # whole walks per top, for the lower parallel planes (see _walks)
     for t in _facing(tops):  # close the gap on the other fronts: a plane on this top, facing them
-        res = _evaluate(tree, Plane(t.plane.origin, -t.plane.normal), tops, kds, own)
+        res = _evaluate(tree, Plane(t.plane.origin, -t.plane.normal), tops, kds, own, certs)
         if res is not None and (best is None or res[0] < best[0]):
             best = res
     for d in _directions(tree, tops):
         plane = Plane(centre + p.layer_height * d, d)
         for _ in range(MERGE_OFFSET_ROUNDS):
-            res = _evaluate(tree, plane, tops, kds, own)
+            res = _evaluate(tree, plane, tops, kds, own, certs)
             if res is None:
                 break
             if best is None or res[0] < best[0]:

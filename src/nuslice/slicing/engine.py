@@ -87,6 +87,8 @@ class Tree:
         self.mesh, self.params, self.progress, self.branch = mesh, params, progress, branch
         self.eps = SECTION_EPS * mesh.scale
         self.scratch = FaceScratch(mesh.n_faces)  # the run's scratch arrays, not the frozen mesh's
+        if branch:  # a tree's walks gather the corners of a few faces thousands of times: from one (m, 3, 3)
+            mesh.triangles  # array one take each (Mesh.corners), not two; 72 bytes a face
         self.win = params.window
         self.base = Plane(params.base_origin, params.base_normal)
         self.total_area = float(mesh.face_areas.sum())

@@ -87,8 +87,6 @@ class Tree:
         self.mesh, self.params, self.progress, self.branch = mesh, params, progress, branch
         self.eps = SECTION_EPS * mesh.scale
         self.scratch = FaceScratch(mesh.n_faces)  # the run's scratch arrays, not the frozen mesh's
-        if branch:  # a tree's walks gather the corners of a few faces thousands of times: from one (m, 3, 3)
-            mesh.triangles  # array one take each (Mesh.corners), not two; 72 bytes a face
         self.win = params.window
         self.base = Plane(params.base_origin, params.base_normal)
         self.total_area = float(mesh.face_areas.sum())
@@ -126,6 +124,9 @@ class Tree:
         kw.setdefault("ancestors", anc)
         f = FrontRun(len(self.fronts), parent, [top], **kw)
         self.fronts.append(f)
+        if len(self.fronts) == 2:  # a real tree: its walks and merge plans gather the corners of a few faces
+            self.mesh.triangles  # thousands of times, one take each from the (m, 3, 3) array (Mesh.corners), not
+            # two; 72 bytes a face, not paid by a single tube (one front) nor by the single stack
         return f
 
     def report(self, *, final: bool = False) -> None:

@@ -43,10 +43,12 @@ def test_loaded_mesh_arrives_with_its_caches(tmp_path):
     p = tmp_path / "p.stl"
     tm.export(p)
     m, _ = nuslice.load_mesh(p)
-    for k in ("_edge_data", "face_neighbors", "triangles", "_cross", "edge_face_count"):
+    for k in ("_edge_data", "face_neighbors", "_cross", "edge_face_count"):
         assert k in vars(m), k
         arrays = vars(m)[k] if isinstance(vars(m)[k], tuple) else (vars(m)[k],)
         assert not any(a.flags.writeable for a in arrays), k
+    assert "triangles" not in vars(m)  # the (m, 3, 3) corners are not kept: nothing needs them all at once
     fresh = gm.Mesh(m.vertices, m.faces, closed=m.closed)
     assert np.array_equal(m.face_neighbors, fresh.face_neighbors)
     assert np.array_equal(m.face_normals, fresh.face_normals)
+    assert np.array_equal(m._cross, fresh._cross)  # the cached cross products, chunk by chunk, bit for bit

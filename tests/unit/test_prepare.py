@@ -81,9 +81,11 @@ def test_caches_are_the_lazily_computed_values():
     tm = nuslice.examples.bent_pipe()
     m = prepare_mesh(tm)
     fresh = nuslice.Mesh(m.vertices, m.faces, closed=m.closed)
-    for k in ("triangles", "_cross", "edges", "face_edges", "face_neighbors", "edge_face_count"):
+    for k in ("_cross", "edges", "face_edges", "face_neighbors", "edge_face_count"):
         assert k in vars(m), k
         assert np.array_equal(getattr(m, k), getattr(fresh, k)), k
+    assert "triangles" not in vars(m)  # not kept: built on first use by whatever needs all corners
+    assert np.array_equal(m.triangles, fresh.triangles)
 
 
 def test_inverted_and_partly_flipped_shells_are_fixed():
@@ -172,3 +174,19 @@ def test_nondegenerate_fast_pass_equals_the_exact_heights(seed):
         fast, exact = nondegenerate(t, c), _nondegenerate_exact(t, c)
     assert np.array_equal(fast, exact)
     assert 0 < int(exact.sum()) < n  # both kinds of faces are there
+
+
+def test_cross_and_nondegenerate_in_chunks_equal_the_whole(monkeypatch):
+    """The chunked cross products and degeneracy test give the values of one pass over all corners."""
+    import nuslice.io.prepare as prep
+
+    rng = np.random.default_rng(11)
+    v = rng.normal(size=(300, 3)).round(2)
+    f = rng.integers(0, 300, size=(2000, 3))
+    f[:50, 1] = f[:50, 0]  # coincident corners: degenerate
+    t, c = prep.corners_and_cross(v, f)
+    ok = prep.nondegenerate(t, c)
+    monkeypatch.setattr(prep, "_CHUNK", 128)
+    c2, ok2 = prep.cross_and_nondegenerate(v, f)
+    assert np.array_equal(c2.view(np.uint8), c.view(np.uint8)) and np.array_equal(ok2, ok)
+    assert not ok2[:50].any()

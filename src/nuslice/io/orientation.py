@@ -88,7 +88,8 @@ def face_signed_volumes(mesh: Mesh) -> np.ndarray:
     ``t0 . ((t1 - t0) x (t2 - t0))`` from the cached cross products (equal to
     ``t0 . (t1 x t2)``).
     """
-    t0 = mesh.triangles[:, 0]
+    t = mesh.__dict__.get("triangles")  # (the corners are not built for this: the first corner of each face)
+    t0 = t[:, 0] if t is not None else mesh.vertices.take(mesh.faces[:, 0], axis=0)
     c = mesh._cross
     out = t0[:, 0] * c[:, 0]
     out += t0[:, 1] * c[:, 1]

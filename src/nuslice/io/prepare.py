@@ -160,6 +160,25 @@ def corners_and_cross(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndar
     return t, c
 
 
+def cross_and_nondegenerate(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`corners_and_cross` and :func:`nondegenerate` in chunks, without the (m, 3, 3) corners.
+
+    Returns
+    -------
+    cross : (m, 3) float64
+        The cross products of :func:`corners_and_cross`, bit for bit.
+    ok : (m,) bool
+        :func:`nondegenerate` of every face, the same answers.
+    """
+    c = np.empty((len(f), 3))
+    ok = np.empty(len(f), bool)
+    for s in range(0, len(f), _CHUNK):
+        t, cc = corners_and_cross(v, f[s : s + _CHUNK])
+        c[s : s + _CHUNK] = cc
+        ok[s : s + _CHUNK] = nondegenerate(t, cc)
+    return c, ok
+
+
 def nondegenerate(t: np.ndarray, c: np.ndarray) -> np.ndarray:
     """(m,) bool: faces whose oriented bounding box has both sides longer than ``DEGENERATE_MM``.
 
@@ -250,18 +269,17 @@ def drop_bad_faces(v: np.ndarray, f: np.ndarray, name: str = "mesh") -> Mesh:
     Returns
     -------
     Mesh
-        Not yet oriented (``closed=False``), with its edge table, corners and cross
-        products cached.
+        Not yet oriented (``closed=False``), with its edge table and cross products
+        cached (not the (m, 3, 3) corners: nothing downstream needs them all at once).
 
     Raises
     ------
     MeshError
         Every triangle is degenerate.
     """
-    t, c = corners_and_cross(v, f)
-    ok = nondegenerate(t, c)
+    c, ok = cross_and_nondegenerate(v, f)
     if ok.all():
-        mesh = _provisional(v, f, {"triangles": t, "_cross": c})
+        mesh = _provisional(v, f, {"_cross": c})
         if "face_neighbors" in vars(mesh):  # closed: a duplicate pair is two faces sharing all three edges
             nb = mesh.face_neighbors
             dup = (nb[:, 0] == nb[:, 1]) & (nb[:, 1] == nb[:, 2]) & (nb[:, 0] < np.arange(len(f)))
@@ -270,10 +288,10 @@ def drop_bad_faces(v: np.ndarray, f: np.ndarray, name: str = "mesh") -> Mesh:
             keep = _unique_faces(f)
         if keep.all():
             return mesh
-        del mesh, t, c
+        del mesh, c
         v, f = _compact(v, f[keep])
         return _provisional(v, f, {})
-    del t, c
+    del c
     keep = _unique_faces(f)
     f1, ok1 = f[keep], ok[keep]
     if not ok1.any():

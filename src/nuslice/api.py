@@ -64,7 +64,11 @@ def slice_mesh(
     Parameters
     ----------
     mesh_or_path : str, Path, trimesh.Trimesh or Mesh
-        The part, in millimetres. It must be closed unless ``allow_open``.
+        The part, in millimetres. It must be closed unless ``allow_open``. A file or a
+        ``trimesh.Trimesh`` is prepared (merged, cleaned, wound outward); a
+        :class:`~nuslice.geometry.mesh.Mesh` is taken as it is (checked for closedness,
+        not re-wound): build it from a prepared mesh (:func:`nuslice.load_mesh`) or wind
+        it outward yourself.
     layer_height : float
         Nominal layer height ``hLayer`` (mm): the step along each new direction.
     min_thickness, max_thickness : float

@@ -64,6 +64,9 @@ HEIGHT_TIE_RTOL: float = 1e-9
 DIV_EPS: float = 1e-12
 #: A direction (a sum or difference of unit vectors) shorter than this is treated as vanishing.
 UNIT_EPS: float = 1e-9
+#: The normal cones of the index blocks (the flat-underside hint's prefilter) are widened by this
+#: angle (radians) so that rounding in their axes and half-angles never leaves a face out.
+CONE_SLACK_RAD: float = 1e-9
 #: The smallest span of the Morton-code grid of the spatial index (a flat part's zero extent).
 TINY_SPAN: float = 1e-300
 #: A colour or axis range of the 3-D view narrower than this is widened (display only).

@@ -244,6 +244,8 @@ def test_any_face_order_gives_the_same_sections(meshes, name):
             np.testing.assert_array_equal(got, np.sort(between_faces(mesh, p, q)))
     with pytest.raises(ValueError, match="order"):
         FaceIndex(mesh.vertices, mesh.faces, order=np.arange(3))
+    with pytest.raises(ValueError, match="permutation"):
+        FaceIndex(mesh.vertices, mesh.faces, order=np.zeros(mesh.n_faces, np.int64))
 
 
 def test_corners_equal_triangles(meshes):
@@ -257,5 +259,7 @@ def test_corners_equal_triangles(meshes):
     mask[[3, 9]] = True
     np.testing.assert_array_equal(mesh.corners(mask), mesh.vertices[mesh.faces[[3, 9]]])
     np.testing.assert_array_equal(mesh.corners(np.zeros(0, int)).shape, (0, 3, 3))
+    with pytest.raises(ValueError, match="mask"):
+        mesh.corners(mask[:-1])
     mesh.triangles
     np.testing.assert_array_equal(mesh.corners(ids), got)

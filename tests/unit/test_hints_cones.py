@@ -29,5 +29,20 @@ def test_every_face_facing_down_is_a_candidate(name):
         assert np.isin(want, got).all()
         assert len(np.unique(got)) == len(got) and (got >= 0).all()
         total += len(got)
+    assert total > 0
     if mesh.n_faces >= 1000:  # a prefilter: far fewer than all faces (tiny meshes: blocks span several sides)
         assert total < len(dirs) * mesh.n_faces / 2
+
+
+def test_degenerate_faces_and_cancelling_normals():
+    """Zero normals stay out of a cone; a block whose normals cancel reaches every direction."""
+    # a flat square in two opposite windings (normals cancel in its block), a sliver with a zero
+    # normal, and a face facing down
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0], [0, 0, -1], [1, 0, -1], [0, 1, -1.0]])
+    f = np.array([[0, 1, 2], [0, 2, 1], [4, 5, 6], [7, 9, 8]])
+    mesh = Mesh(v, f, closed=False)
+    assert np.all(mesh.face_normals[2] == 0)
+    lim = -np.cos(np.radians(FLAT_DEG))
+    for n in (np.array([0, 0, 1.0]), np.array([0, 0, -1.0]), np.array([1.0, 0, 0])):
+        want = np.flatnonzero(mesh.face_normals @ n <= lim)
+        assert np.isin(want, _facing_down(mesh, n)).all()

@@ -97,3 +97,34 @@ def test_the_trials_leave_nothing_behind(runs):
     for a, b in zip(again.layers, on.layers, strict=True):
         assert a.parents == b.parents and a.step == b.step and a.front == b.front
         assert np.array_equal(a.points, b.points) and np.array_equal(a.plane.normal, b.plane.normal)
+
+
+@pytest.mark.parametrize(
+    "plate, tilted, wins",
+    [
+        ([0.0, 1.0, 2.0, 10.0], [0.0, 0.5], True),  # the tilted plan stopped early: compared over 2 layers
+        ([0.0, 1.0, 2.0, 10.0], [0.0, 0.9], False),  # over 2 layers it saves too little
+        ([0.0, 1.0], [0.0, 0.5, 0.6, 0.7], True),  # the plate plan stopped early: compared over 2 layers
+        ([0.0, 0.0, 5.0], [0.0, 0.1], False),  # over the 2 layers the tilted plan grew, the plate plan needs nothing
+        ([0.0, 2.0, 4.0], [0.0, 1.0, 3.5], False),  # lost over all layers (its score reached the stop)
+    ],
+)
+def test_the_two_plans_are_compared_over_as_many_layers(monkeypatch, plate, tilted, wins):
+    """Either plan may stop growing early (a split, a merge, a failed step): the scores are compared
+    after as many layers as both grew, not as sums over different numbers of layers."""
+    plans = iter([plate, tilted])
+    monkeypatch.setattr(lookahead, "_axis", lambda tree, front: np.array([0.0, 0.6, 0.8]))
+    monkeypatch.setattr(lookahead, "_try", lambda *a, **k: next(plans))
+
+    class _Tree:
+        _first_forced = None
+        base = type("B", (), {"normal": np.array([0.0, 0.0, 1.0])})()
+        params = type("P", (), {"layer_height": 2.0})()
+
+    class _Front:
+        top = type("T", (), {"index": None})()
+
+    plate_cand = Candidate("plate", np.array([0.0, 0.0, 1.0]), 2.0, correctable=False)
+    out = lookahead.first_layer(_Tree(), _Front(), None, [plate_cand])
+    assert (out[0].name == "ahead") is wins
+    assert out[-1] is plate_cand  # the plate plan stays as the fallback

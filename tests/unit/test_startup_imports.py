@@ -24,9 +24,16 @@ def test_the_command_line_starts_without_heavy_libraries():
 
 
 def test_the_allocator_is_tuned_only_by_the_command_line():
-    """``tune_allocator`` works on glibc and is harmless elsewhere; importing the library does not call it."""
-    from nuslice.cli._allocator import tune_allocator
+    """``tune_allocator`` works on glibc (in a child process: it changes the process it runs in); the
+    library's package does not call it, only the two entry points of the command line do."""
+    import platform
 
-    assert tune_allocator() in (True, False)
-    src = (Path(SRC) / "nuslice" / "__init__.py").read_text()
-    assert "tune_allocator" not in src
+    code = "from nuslice.cli._allocator import tune_allocator; print(tune_allocator())"
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    glibc = sys.platform.startswith("linux") and platform.libc_ver()[0] == "glibc"
+    assert out.stdout.strip() == ("True" if glibc else "False")
+    pkg = Path(SRC) / "nuslice"
+    assert "tune_allocator" not in (pkg / "__init__.py").read_text()
+    for entry in (pkg / "__main__.py", pkg / "cli" / "entry.py"):
+        assert "tune_allocator()" in entry.read_text()

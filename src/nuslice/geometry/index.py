@@ -194,8 +194,10 @@ class FaceIndex:
         perm = np.full(nb * B, -1, np.int64)
         if order is None:
             order = face_order(v, f)
-        elif len(order) != m:
-            raise ValueError(f"order must hold the {m} face ids, got {len(order)}")
+        else:
+            order = np.asarray(order, dtype=np.int64)
+            if len(order) != m or np.bincount(order, minlength=m).max(initial=0) != 1 or order.min() < 0:
+                raise ValueError(f"order must be a permutation of the {m} face ids")
         perm[:m] = order
         self.block_faces = perm.reshape(nb, B)
         # block bounds, a chunk of blocks at a time (bounded temporaries, cache friendly)

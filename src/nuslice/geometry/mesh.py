@@ -203,7 +203,11 @@ class Mesh:
         same values).
         """
         faces = np.asarray(faces)
-        faces = np.flatnonzero(faces) if faces.dtype == bool else faces.astype(np.int64, copy=False).ravel()
+        if faces.dtype == bool:
+            if faces.shape != (self.n_faces,):
+                raise ValueError(f"a face mask must have one entry per face ({self.n_faces}), got shape {faces.shape}")
+            faces = np.flatnonzero(faces)
+        faces = faces.astype(np.int64, copy=False).ravel()
         t = self.__dict__.get("triangles")
         if t is not None:
             return t.take(faces, axis=0)

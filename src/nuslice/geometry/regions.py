@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..tolerances import CULL_RTOL
 from .section import Section
 
 __all__ = ["signed_areas", "classify_loops", "inside_loops", "nesting_closure", "orient_regions"]
@@ -48,7 +49,7 @@ def nesting_closure(sec: Section, seeds: np.ndarray) -> np.ndarray:
         return out
     p2 = sec.plane.to_2d(sec.points)
     lo, hi = np.minimum.reduceat(p2, sec.offsets[:-1], axis=0)[closed], np.maximum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
-    tol = 1e-9 * float(np.abs(p2).max(initial=1.0))
+    tol = CULL_RTOL * float(np.abs(p2).max(initial=1.0))  # (rounding never separates boxes that touch)
     meet = np.all((lo[:, None, :] <= hi[None, :, :] + tol) & (hi[:, None, :] >= lo[None, :, :] - tol), axis=2)
     while True:
         more = take | meet[take].any(axis=0)

@@ -87,6 +87,7 @@ class Tree:
         self.mesh, self.params, self.progress, self.branch = mesh, params, progress, branch
         self.eps = SECTION_EPS * mesh.scale
         self.scratch = FaceScratch(mesh.n_faces)  # the run's scratch arrays, not the frozen mesh's
+        self._first_forced = None  # the candidate a look-ahead trial forces (slicing.lookahead)
         self.win = params.window
         self.base = Plane(params.base_origin, params.base_normal)
         self.total_area = float(mesh.face_areas.sum())

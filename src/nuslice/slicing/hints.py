@@ -18,7 +18,7 @@ import numpy as np
 
 from ..defaults import FLAT_DEG, SUPPORT_ANGLE_DEG
 from ..geometry.index import vertex_dots
-from ..tolerances import CAP_RTOL
+from ..tolerances import CAP_RTOL, CONE_SLACK_RAD
 from .fronts import FrontRun
 from .step import Candidate
 
@@ -63,12 +63,14 @@ def _normal_cones(mesh) -> tuple[np.ndarray, np.ndarray]:
     Returns ``(axis, cos_reach)``: (b, 3) float and (b,) float; a face's normal ``f`` within
     ``FLAT_DEG`` of a direction ``d`` implies ``axis . d >= cos_reach`` for its block. Degenerate
     faces (zero normals) never pass the flat test and are left out; a block without any, or whose
-    normals average to nothing, reaches every direction (``cos_reach = -1``). Kept on ``mesh``.
+    normals average to nothing, reaches every direction (``cos_reach = -1``). Kept on the
+    mesh's index (they describe its blocks: an index built again gets cones of its own).
     """
-    hit = mesh.__dict__.get("_normal_cones")
+    index = mesh.face_index
+    hit = index.__dict__.get("_normal_cones")
     if hit is not None:
         return hit
-    bf = mesh.face_index.block_faces
+    bf = index.block_faces
     ok = bf >= 0
     nn = mesh.face_normals.take(np.where(ok, bf, 0), axis=0)  # (b, B, 3)
     nn[~ok] = 0.0
@@ -79,10 +81,10 @@ def _normal_cones(mesh) -> tuple[np.ndarray, np.ndarray]:
     cos = np.einsum("bkj,bj->bk", nn, axis)
     cos[np.einsum("bkj,bkj->bk", nn, nn) == 0] = 1.0  # zero normals: not in the cone
     half = np.arccos(np.clip(cos.min(axis=1), -1.0, 1.0))
-    reach = np.cos(np.minimum(np.pi, half + np.radians(FLAT_DEG) + 1e-9))  # (a hair wider: rounding)
+    reach = np.cos(np.minimum(np.pi, half + np.radians(FLAT_DEG) + CONE_SLACK_RAD))
     reach[~good] = -1.0
     hit = (axis, reach)
-    mesh.__dict__["_normal_cones"] = hit
+    index.__dict__["_normal_cones"] = hit
     return hit
 
 

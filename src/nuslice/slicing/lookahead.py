@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import SUPPORT_ANGLE_DEG
+from ..tolerances import AXIS_EPS, FIT_RCOND
 from .connectivity import band_components
 from .fronts import FrontRun, split_groups
 from .step import Candidate
@@ -38,34 +39,37 @@ MIN_GAIN = 0.15
 
 
 def first_layer(tree, front: FrontRun, stepper, candidates: list[Candidate]) -> list[Candidate]:
-    """``candidates`` for ``front``'s next layer, the first one replaced by the plan that looks better ahead.
+    """``candidates`` for ``front``'s next layer, the tilted plan put first when it looks better ahead.
 
     Only for a root front's first layer on the plate when it would be laid parallel
     to the plate (``candidates[0]`` is the ``plate`` hint); otherwise, and while a
     plan is being tried, ``candidates`` as given (the tried plan first).
     """
-    forced = getattr(tree, "_first_forced", None)
+    forced = tree._first_forced
     if forced is not None:
         return [forced, *candidates[1:]]
     if not candidates or candidates[0].name != "plate" or front.top.index is not None:
         return candidates
     axis = _axis(tree, front)
-    if axis is None or float(axis @ tree.base.normal) >= 1 - 1e-9:
+    if axis is None or float(axis @ tree.base.normal) >= 1 - AXIS_EPS:
         return candidates  # no axis, or straight up: the plate plan
     plate = _try(tree, front, stepper, candidates[0])
-    if plate is None or plate <= 0:
+    if plate is None or plate[-1] <= 0:
         return candidates
     ahead = Candidate("ahead", axis, tree.params.layer_height)
-    score = _try(tree, front, stepper, ahead, (1 - MIN_GAIN) * plate)
-    return [ahead, *candidates] if score is not None and score < (1 - MIN_GAIN) * plate else candidates
+    tilted = _try(tree, front, stepper, ahead, (1 - MIN_GAIN) * plate[-1])
+    if tilted is None or len(tilted) == 0 or tilted[-1] >= (1 - MIN_GAIN) * plate[-1]:
+        return candidates  # no tilted layer, or it lost (its score only grows)
+    n = min(len(plate), len(tilted))  # the two plans compared over as many layers (either may stop early)
+    return [ahead, *candidates] if tilted[n - 1] < (1 - MIN_GAIN) * plate[n - 1] else candidates
 
 
 def _axis(tree, front: FrontRun) -> np.ndarray | None:
     """The unit axis of the material ``LOOK_FROM .. LOOK_TO`` max_thickness above the top.
 
-    None when there are too few faces, or when no face up to ``LOOK_TO`` max_thickness
-    above the plate overhangs the base normal by more than the support angle (nothing
-    for a tilted first layer to save: no plans are tried).
+    None when there are too few faces, or when no face between ``layer_height`` and
+    ``LOOK_TO`` max_thickness above the plate overhangs the base normal by more than the
+    support angle (nothing for a tilted first layer to save: no plans are tried).
     """
     p, top, mesh = tree.params, front.top, tree.mesh
     faces = band_components(mesh, top.plane, -tree.eps, LOOK_TO * p.max_thickness, np.unique(top.seeds), front.mask)[0]
@@ -79,45 +83,51 @@ def _axis(tree, front: FrontRun) -> np.ndarray | None:
     f, a = mesh.face_normals[faces], mesh.face_areas[faces]
     mu = (a[:, None] * f).sum(axis=0) / max(float(a.sum()), 1e-300)
     _, s, vt = np.linalg.svd((f - mu) * np.sqrt(a)[:, None], full_matrices=False)
-    if len(s) < 3 or s[1] < 1e-3 * s[0]:
+    if len(s) < 3 or s[1] < FIT_RCOND * s[0]:
         return None  # the normals do not span a circle: no axis
     d = vt[-1]
     return d if float(d @ top.plane.normal) >= 0 else -d
 
 
-def _try(tree, front: FrontRun, stepper, cand: Candidate, stop: float = np.inf) -> float | None:
+def _try(tree, front: FrontRun, stepper, cand: Candidate, stop: float = np.inf) -> list[float] | None:
     """Grow ``front`` for up to ``LOOK_LAYERS`` layers starting with ``cand``, score them, undo everything.
 
-    The score is the area (mm^2) of the faces those layers reached first that overhang
-    their layer's normal by more than the support angle (the first layer's rest on the
-    plate); None when ``cand`` gives no first layer. Growth stops early where the
-    front would split or stops, and once the score reaches ``stop`` (it only grows:
-    the plan has lost).
+    Returns the score after each layer grown (cumulative; the first layer's, on the
+    plate, is 0), or None when ``cand`` gives no first layer. The score is the area
+    (mm^2) of the faces those layers reached first that overhang their layer's normal
+    by more than the support angle. Growth stops early where the front would split or
+    stops, and once the score reaches ``stop`` (it only grows: the plan has lost).
+    The tree is left as it was, also when a step raises; the trial layers are not
+    reported to the run's progress callback.
     """
     saved = (list(front.drafts), list(front.tops), front.status, set(front.partners), tree._uid)
+    progress, tree.progress = tree.progress, None
     mark = tree.marks.begin()
     sin = np.sin(np.radians(SUPPORT_ANGLE_DEG))
-    tree._first_forced = cand
+    scores = None
     try:
-        added, _ = tree.step(front, stepper)
+        tree._first_forced = cand
+        try:
+            added, _ = tree.step(front, stepper)
+        finally:
+            tree._first_forced = None
+        if added and front.drafts and tree.drafts[front.drafts[-1]].step == cand.name:
+            scores = [0.0]  # the first layer rests on the plate
+            for _ in range(LOOK_LAYERS - 1):
+                if scores[-1] >= stop or front.status != "active" or len(split_groups(tree.mesh, front.top, tree.params.max_thickness, tree.eps, front.mask)) > 1:
+                    break
+                if not tree.step(front, stepper)[0]:
+                    break
+                scores.append(scores[-1] + _overhanging(tree, front.drafts[-1], sin))
     finally:
-        tree._first_forced = None
-    score = None
-    if added and front.drafts and tree.drafts[front.drafts[-1]].step == cand.name:
-        score = 0.0  # the first layer rests on the plate
-        for _ in range(LOOK_LAYERS - 1):
-            if score >= stop or front.status != "active" or len(split_groups(tree.mesh, front.top, tree.params.max_thickness, tree.eps, front.mask)) > 1:
-                break
-            if not tree.step(front, stepper)[0]:
-                break
-            score += _overhanging(tree, front.drafts[-1], sin)
-    for u in front.drafts[len(saved[0]):]:
-        tree.drafts.pop(u, None)
-        tree.claimed.pop(u, None)
-    front.drafts[:], front.tops[:], front.status, front.partners, tree._uid = saved[0], saved[1], saved[2], saved[3], saved[4]
-    tree.marks.undo(mark)
-    tree.marks.end()
-    return score
+        for u in front.drafts[len(saved[0]):]:
+            tree.drafts.pop(u, None)
+            tree.claimed.pop(u, None)
+        front.drafts[:], front.tops[:], front.status, front.partners, tree._uid = saved[0], saved[1], saved[2], saved[3], saved[4]
+        tree.marks.undo(mark)
+        tree.marks.end()
+        tree.progress = progress
+    return scores
 
 
 def _overhanging(tree, uid: int, sin: float) -> float:

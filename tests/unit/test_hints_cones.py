@@ -46,3 +46,24 @@ def test_degenerate_faces_and_cancelling_normals():
     for n in (np.array([0, 0, 1.0]), np.array([0, 0, -1.0]), np.array([1.0, 0, 0])):
         want = np.flatnonzero(mesh.face_normals @ n <= lim)
         assert np.isin(want, _facing_down(mesh, n)).all()
+
+
+def test_the_band_keeps_every_face_facing_down_inside_it():
+    """With many blocks facing down (a large flat underside), the candidates are limited to the
+    window's band, and still hold every face facing down whose centroid lies in the band."""
+    from nuslice.geometry import Plane
+
+    tm = trimesh.creation.box(extents=(8.0, 6.0, 4.0))
+    for _ in range(4):
+        tm = tm.subdivide()
+    mesh = Mesh.from_trimesh(tm)
+    n = np.array([0.0, 0.0, 1.0])
+    lim = -np.cos(np.radians(FLAT_DEG))
+    for z0 in (-3.0, -2.5, -1.0, 1.5):  # the bottom (z = -2) in the band [z0 + 1, z0 + 3] or not
+        lower, upper = Plane(np.array([0, 0, z0 + 1.0]), n), Plane(np.array([0, 0, z0 + 3.0]), n)
+        got = _facing_down(mesh, n, band=(lower, upper, 1e-9))
+        h = mesh.face_centroids[:, 2]
+        want = np.flatnonzero((mesh.face_normals @ n <= lim) & (h >= z0 + 1.0 - 1e-9) & (h <= z0 + 3.0 + 1e-9))
+        assert np.isin(want, got).all()
+        assert len(got) <= len(_facing_down(mesh, n))
+    assert len(_facing_down(mesh, n, band=(Plane(np.array([0, 0, 1.0]), n), Plane(np.array([0, 0, 1.5]), n), 1e-9))) == 0

@@ -365,11 +365,15 @@ class FaceIndex:
             reach above ``lower`` and below ``upper``, or below ``lower`` and above
             ``upper``.
         """
+        return self._block_faces(self.between_blocks(lower, upper, pad=pad))
+
+    def between_blocks(self, lower: Plane, upper: Plane, *, pad: float = 0.0) -> np.ndarray:
+        """(j,) int64: the blocks of :meth:`between` (ascending), as block ids (:meth:`faces_of`)."""
         def test(r):
             (alo, ahi), (blo, bhi) = r
             return ((ahi >= -pad) & (blo <= pad)) | ((alo <= pad) & (bhi >= -pad))
 
-        return self._ranges([lower, upper], test)
+        return self._blocks([lower, upper], test)
 
     def wedge_blocks(self, lower: Plane, upper: Plane, *, pad: float = 0.0) -> np.ndarray:
         """(j,) int64: blocks that may hold a face above ``lower`` and below ``upper`` (ascending).

@@ -88,12 +88,25 @@ def _normal_cones(mesh) -> tuple[np.ndarray, np.ndarray]:
     return hit
 
 
-def _facing_down(mesh, n: np.ndarray) -> np.ndarray:
+#: With more candidate blocks than this, the cone's blocks are also limited to the window's band
+_BAND_BLOCKS = 8
+
+
+def _facing_down(mesh, n: np.ndarray, band: tuple | None = None) -> np.ndarray:
     """(k,) int: the faces of the index blocks whose normal cone comes within ``FLAT_DEG`` of ``-n``
     (a superset of the faces facing down along ``n`` within ``FLAT_DEG``; most parts' blocks face
-    sideways or up, so a layer's test reads a handful of blocks instead of a band of the mesh)."""
+    sideways or up, so a layer's test reads a handful of blocks instead of a band of the mesh).
+
+    ``band``, ``(lower, upper, pad)``: when more than ``_BAND_BLOCKS`` blocks face down (a large
+    flat underside, many terraces), only those that may hold a face between the two planes
+    (:meth:`~nuslice.geometry.index.FaceIndex.between_blocks`) are kept: still a superset of the
+    faces facing down whose centroid lies between the planes.
+    """
     axis, reach = _normal_cones(mesh)
     blocks = np.flatnonzero(vertex_dots(axis, -np.asarray(n, dtype=np.float64)) >= reach)
+    if band is not None and len(blocks) > _BAND_BLOCKS:
+        lower, upper, pad = band
+        blocks = np.intersect1d(blocks, mesh.face_index.between_blocks(lower, upper, pad=pad), assume_unique=True)
     return mesh.face_index.faces_of(blocks) if len(blocks) else np.zeros(0, np.int64)
 
 
@@ -111,7 +124,7 @@ def flat_underside(tree, front: FrontRun) -> Candidate | None:
     if top.index is None or len(top.sec.points) == 0:
         return None
     n = top.plane.normal
-    faces = _facing_down(mesh, n)
+    faces = _facing_down(mesh, n, band=(top.plane.offset(p.min_thickness), top.plane.offset(p.max_thickness), tree.eps))
     if len(faces) == 0:
         return None
     faces = faces[vertex_dots(mesh.face_normals.take(faces, axis=0), n) <= -np.cos(np.radians(FLAT_DEG))]

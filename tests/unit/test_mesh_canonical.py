@@ -1,4 +1,4 @@
-"""The chunked canonical corners, normals and order-free centroids of :class:`Mesh` equal their plain definitions, bit for bit."""
+"""The chunked canonical cross products, normals and order-free centroids of :class:`Mesh` equal their plain definitions, bit for bit."""
 
 from __future__ import annotations
 
@@ -48,18 +48,14 @@ def test_canonical_normals_equal_the_definition(seed):
         v[rng.integers(0, n)] = [np.nan, 1.0, np.inf]
     f = rng.integers(0, n, size=(int(rng.integers(1, 400)), 3))
     with np.errstate(all="ignore"):
-        ct, c, normals = _reference(v, f)
+        _, c, normals = _reference(v, f)
         m = Mesh(v, f, closed=False)
         assert _same(m.face_normals, normals)
         assert _same(m._canonical_cross, c)
-        assert _same(m._canonical_triangles, ct)
         assert _same(m.face_centroids, _centroids(v[f]))
         # the same bits whatever the order of each face's corners (and mirrored faces)
         assert _same(Mesh(v, f[:, [1, 2, 0]], closed=False).face_centroids, m.face_centroids)
         assert _same(Mesh(v, f[:, ::-1], closed=False).face_centroids, m.face_centroids)
-        m2 = Mesh(v, f, closed=False)
-        m2._canonical_triangles  # the cross product from the cached corners: the same
-        assert _same(m2.face_normals, normals)
 
 
 def test_canonical_normals_in_chunks(monkeypatch):
@@ -70,7 +66,7 @@ def test_canonical_normals_in_chunks(monkeypatch):
     v = rng.normal(size=(500, 3)).round(1)
     f = rng.integers(0, 500, size=(3000, 3))
     monkeypatch.setattr(mesh_mod, "_CHUNK", 256)
-    ct, c, normals = _reference(v, f)
+    _, c, normals = _reference(v, f)
     m = Mesh(v, f, closed=False)
     assert _same(m.face_normals, normals)
     assert _same(m.face_centroids, _centroids(v[f]))

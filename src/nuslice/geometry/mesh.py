@@ -214,32 +214,19 @@ class Mesh:
         return self.vertices.take(self.faces.take(faces, axis=0).ravel(), axis=0).reshape(-1, 3, 3)
 
     @cached_property
-    def _canonical_triangles(self) -> np.ndarray:
-        """(m, 3, 3) float: each face's corners rotated to start at its lexicographically smallest
-        vertex (the orientation kept), so normals, areas and centroids come out bit for bit the same
-        whatever the numbering of the vertices and of each face's corners (:func:`_canonical_rotation`)."""
-        f, v = self.faces, self.vertices
-        out = np.empty((len(f), 3, 3))
-        for s in range(0, len(f), _CHUNK):
-            cf = _canonical_rotation(v, f[s : s + _CHUNK])
-            v.take(cf.ravel(), axis=0, out=out[s : s + _CHUNK].reshape(-1, 3))
-        return _ro(out)
-
-    @cached_property
     def _cross(self) -> np.ndarray:
         t = self.triangles
         return _ro(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]))
 
     @cached_property
     def _canonical_cross(self) -> np.ndarray:
-        """The cross product of each face from its canonically rotated corners (for the normals).
+        """The cross product of each face from its corners rotated to start at the lexicographically
+        smallest one (:func:`_canonical_rotation`; the orientation kept), for the normals.
 
-        ``np.cross(t1 - t0, t2 - t0)`` of :attr:`_canonical_triangles`, bit for bit (the same
-        products and differences), computed in chunks without the (m, 3, 3) corners.
+        ``np.cross(t1 - t0, t2 - t0)`` of those rotated corners, bit for bit (the same products
+        and differences), computed in chunks without the (m, 3, 3) corners, so the normals are
+        the same whatever the numbering of the vertices and of each face's corners.
         """
-        if "_canonical_triangles" in self.__dict__:
-            t = self._canonical_triangles
-            return _ro(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]))
         f, v = self.faces, self.vertices
         out = np.empty((len(f), 3))
         for s in range(0, len(f), _CHUNK):

@@ -240,7 +240,7 @@ def _local_mesh(mesh: Mesh, frame: PartFrame, *, order: np.ndarray | None = None
 #: cached arrays of a mesh that depend on where its corners are and that slicing in the part's frame does not
 #: read from the mesh where it stands (the moved copy has its own); dropped once the copy exists, recomputed
 #: on first use by whatever needs them later (metrics, paths)
-_GEOMETRY = ("triangles", "_canonical_triangles", "_cross", "_canonical_cross", "face_centroids", "face_index")
+_GEOMETRY = ("triangles", "_cross", "_canonical_cross", "face_centroids", "face_index")
 
 
 def _drop_geometry_caches(mesh: Mesh, *, keep: tuple[str, ...] = ()) -> None:

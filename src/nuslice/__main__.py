@@ -3,7 +3,7 @@
 import sys
 
 from .cli._allocator import tune_allocator
-from .cli._early import ignore_late, install_early
+from .cli._early import end, ignore_late, install_early
 
 install_early()
 tune_allocator()  # this process only: freed temporaries are reused, not faulted in again
@@ -12,4 +12,4 @@ from .cli.main import main  # noqa: E402  (after the handlers, by design)
 
 status = main()
 ignore_late()  # the work is done: a signal now must not turn it into a failure
-sys.exit(status)
+sys.exit(end(status))

@@ -25,7 +25,7 @@ ROOT = SRC / "nuslice"
 
 #: The layers, lowest first; a module's layer is its first package name below ``nuslice``.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("tolerances", "errors", "defaults"),
+    ("tolerances", "errors", "defaults", "parallel"),
     ("geometry",),
     ("directions", "limits"),
     ("slicing",),

@@ -52,3 +52,21 @@ def test_a_swallowed_interrupt_still_stops_the_writes(monkeypatch, capsys, tmp_p
     assert capsys.readouterr().err == "nuslice: terminated\n"
     atomic_write_text(out, "after the run, writes work again")  # no cancellation left pending
     assert out.read_text().startswith("after")
+
+
+
+@pytest.mark.parametrize("status", [130, 143])
+def test_an_interrupted_run_ends_with_its_status_and_flushed_streams(status):
+    """``_early.end`` ends an interrupted run at once with the status it chose (CPython 3.11 may
+    otherwise end it by SIGINT after its shutdown, status -2, when the interrupt came inside an
+    import that runs ``exec``: seen in ``tests/e2e/test_hostile.py``), its streams flushed."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom nuslice.cli._early import end\n"
+            "print('partial output', end='')\nprint('one line', file=sys.stderr, end='')\n"
+            f"sys.exit(end({status}))\nprint('never')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == status and r.stdout == "partial output" and r.stderr == "one line"
+    r = subprocess.run([sys.executable, "-c", "import sys; from nuslice.cli._early import end; sys.exit(end(3))"], timeout=60)
+    assert r.returncode == 3  # any other status is returned as it is

@@ -12,6 +12,14 @@ faults and 0.61 -> 0.43 s of system time (means of 3 alternated runs; user time 
 same, 3.1 s), at 4M 172,000 -> 94,000 faults and 4.7 -> 3.8 s (one run each), for
 a peak resident memory 0.5 to 2 % higher.
 
+The worker threads of :mod:`nuslice.parallel` allocate from the same heap as the
+main thread (one arena, ``M_ARENA_MAX = 1``): with a heap of its own per thread,
+which glibc gives by default, a freed block of one thread is not reused by the
+other, and the peak memory at 1M triangles rose from 447 to 564 MB (with one
+arena 470-480 MB; ``MALLOC_ARENA_MAX=1`` against the default, 3 runs each, loaded
+machine). The threads allocate few, large blocks, so sharing the heap's lock costs
+nothing measurable.
+
 Only the ``nuslice`` process itself is tuned (the console script and ``python -m
 nuslice``): the library, imported into someone else's program, leaves its
 allocator alone. Elsewhere than on glibc (macOS, Windows, musl) this does nothing.
@@ -26,6 +34,9 @@ __all__ = ["tune_allocator"]
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
+_M_ARENA_MAX = -8
+#: heaps (arenas) for all threads together
+ARENA_MAX = 1
 #: freed blocks up to this size stay in the heap (glibc's maximum on 64-bit systems)
 MMAP_THRESHOLD = 32 * 1024 * 1024
 #: the free memory at the top of the heap kept before any is given back
@@ -33,7 +44,7 @@ TRIM_THRESHOLD = 1024 * 1024 * 1024
 
 
 def tune_allocator() -> bool:
-    """Set glibc's ``mmap`` and ``trim`` thresholds for this process; False where that is not possible."""
+    """Set glibc's ``mmap`` and ``trim`` thresholds and its arena count for this process; False where that is not possible."""
     if not sys.platform.startswith("linux"):
         return False
     try:
@@ -42,4 +53,5 @@ def tune_allocator() -> bool:
         return False
     mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
     mallopt.restype = ctypes.c_int
-    return bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    ok = bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    return bool(mallopt(_M_ARENA_MAX, ARENA_MAX)) and ok

@@ -8,7 +8,7 @@ instant is honoured (one line, exit 130) instead of being swallowed by an import
 import sys
 
 from ._allocator import tune_allocator
-from ._early import ignore_late, install_early
+from ._early import end, ignore_late, install_early
 
 install_early()
 tune_allocator()  # this process only: freed temporaries are reused, not faulted in again
@@ -22,4 +22,4 @@ def run() -> int:
     """Run the command line on ``sys.argv`` and return its exit status."""
     status = main(sys.argv[1:])
     ignore_late()  # the work is done: a signal now must not turn it into a failure
-    return status
+    return end(status)

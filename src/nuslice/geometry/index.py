@@ -31,6 +31,7 @@ import threading
 
 import numpy as np
 
+from ..parallel import MIN_ROWS, Background, for_chunks
 from ..tolerances import CULL_RTOL, TINY_SPAN
 from .plane import Plane
 
@@ -42,6 +43,8 @@ BLOCK_SIZE = 32
 #: Blocks per superblock (the coarse level tested first).
 SUPER_SIZE = 32
 _LOCK = threading.Lock()
+#: Rows per chunk of a large :func:`vertex_dots`.
+_DOT_CHUNK = 1 << 17
 
 
 def vertex_dots(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -67,9 +70,20 @@ def vertex_dots(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """
     p = np.asarray(points, dtype=np.float64)
     n0, n1, n2 = (float(x) for x in normal)
-    out = p[..., 0] * n0
-    out += p[..., 1] * n1
-    out += p[..., 2] * n2
+    if p.ndim != 2 or len(p) < MIN_ROWS:
+        out = p[..., 0] * n0
+        out += p[..., 1] * n1
+        out += p[..., 2] * n2
+        return out
+    out = np.empty(len(p))
+
+    def rows(s: int, e: int) -> None:  # (a large array in chunks on two threads: the same values)
+        o, q = out[s:e], p[s:e]
+        np.multiply(q[:, 0], n0, out=o)
+        o += q[:, 1] * n1
+        o += q[:, 2] * n2
+
+    for_chunks(rows, len(p), _DOT_CHUNK)
     return out
 
 
@@ -454,36 +468,33 @@ def face_index(mesh) -> FaceIndex:
     return mesh.face_index
 
 
-#: Meshes with at least this many faces build their spatial index on a second
-#: thread in :func:`build_caches` (measured: 2.2 s -> 1.4 s for all caches of the
-#: 4M-face tube on 2 cores); smaller ones build everything on the calling thread.
-PARALLEL_BUILD_MIN_FACES = 200_000
+#: Meshes with at least this many faces build their index on a second thread in :func:`build_caches`
+#: (measured: 2.2 s -> 1.4 s for all caches of the 4M-face tube on 2 cores).
+PARALLEL_BUILD_MIN_FACES = MIN_ROWS
 
 
 def build_caches(mesh, *, parallel: bool | None = None) -> None:
     """Compute the cached arrays the slicer uses, the spatial index on a second thread.
 
     Edges, face edges and neighbours and normals on the calling thread (not the
-    (m, 3, 3) corners ``triangles``: the slicer gathers those of the faces it
-    reads, :meth:`~nuslice.geometry.mesh.Mesh.corners`), :attr:`Mesh.face_index` on
-    another: both are large-array numpy work (sorts, gathers, reductions) that
-    releases the GIL, so on two cores the index comes almost for free. The
+    (m, 3, 3) corners: :meth:`~nuslice.geometry.mesh.Mesh.corners`), the index on
+    another (:class:`nuslice.parallel.Background`; numpy releases the GIL). The
     results are the same cached arrays as on first use.
 
     Parameters
     ----------
     mesh : Mesh
     parallel : bool, optional
-        Use the second thread; default: for meshes of ``PARALLEL_BUILD_MIN_FACES``
-        faces or more.
+        Use the second thread (when the machine has two usable cores, see
+        :func:`nuslice.parallel.workers`); default: for meshes of
+        ``PARALLEL_BUILD_MIN_FACES`` faces or more.
     """
     if parallel is None:
         parallel = mesh.n_faces >= PARALLEL_BUILD_MIN_FACES
     worker = None
     if parallel and "face_index" not in mesh.__dict__:
-        worker = threading.Thread(target=lambda: mesh.face_index, name="nuslice-index", daemon=True)
-        worker.start()
+        worker = Background(lambda: mesh.face_index, max(mesh.n_faces, PARALLEL_BUILD_MIN_FACES), name="nuslice-index")
     mesh.face_edges, mesh.face_neighbors, mesh.face_normals
     if worker is not None:
-        worker.join()
+        worker.result()
     mesh.face_index

@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 from ..errors import MeshError
+from ..parallel import for_chunks
 from .index import FaceIndex
 from ..tolerances import DIV_EPS
 
@@ -229,14 +230,17 @@ class Mesh:
         """
         f, v = self.faces, self.vertices
         out = np.empty((len(f), 3))
-        for s in range(0, len(f), _CHUNK):
-            ff = _canonical_rotation(v, f[s : s + _CHUNK])
+
+        def rows(s: int, e: int) -> None:
+            ff = _canonical_rotation(v, f[s:e])
             p0 = v.take(ff[:, 0], axis=0)
             a = v.take(ff[:, 1], axis=0)
             b = v.take(ff[:, 2], axis=0)
             a -= p0
             b -= p0
-            _cross_into(a, b, out[s : s + _CHUNK], p0)
+            _cross_into(a, b, out[s:e], p0)
+
+        for_chunks(rows, len(f), _CHUNK)  # (chunks on two threads for a large mesh: the same values)
         return _ro(out)
 
     @cached_property
@@ -253,10 +257,13 @@ class Mesh:
         """
         c = self._canonical_cross
         out = np.zeros_like(c)
-        for s in range(0, len(c), _CHUNK):  # in chunks: the same values as over the whole array
-            cc = c[s : s + _CHUNK]
+
+        def rows(s: int, e: int) -> None:  # in chunks: the same values as over the whole array
+            cc = c[s:e]
             n = _row_norms(cc)
-            np.divide(cc, n[:, None], out=out[s : s + _CHUNK], where=(n > 0)[:, None])
+            np.divide(cc, n[:, None], out=out[s:e], where=(n > 0)[:, None])
+
+        for_chunks(rows, len(c), _CHUNK)
         return _ro(out)
 
     @cached_property
@@ -270,10 +277,13 @@ class Mesh:
         """
         f, v = self.faces, self.vertices
         out = np.empty((len(f), 3))
-        for k in range(3):
-            x = np.ascontiguousarray(v[:, k])
-            for s in range(0, len(f), _CHUNK):
-                _centroid_coordinate(x.take(f[s : s + _CHUNK]), out[s : s + _CHUNK, k])
+        xs = [np.ascontiguousarray(v[:, k]) for k in range(3)]
+
+        def rows(s: int, e: int) -> None:
+            for k in range(3):
+                _centroid_coordinate(xs[k].take(f[s:e]), out[s:e, k])
+
+        for_chunks(rows, len(f), _CHUNK)
         return _ro(out)
 
     # ------------------------------------------------------------------ topology

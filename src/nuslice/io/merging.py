@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..parallel import for_chunks
+
 __all__ = ["MERGE_DIGITS", "group_rows", "merge_soup", "merge_vertices"]
 
 #: Vertices whose coordinates agree to this many decimals (mm) are merged (trimesh's ``tol.merge``).
@@ -75,11 +77,14 @@ def group_rows(rows, n: int | None = None) -> np.ndarray:
     bits = max(1, (n - 1).bit_length())
     low = np.uint64((1 << bits) - 1)
     key = np.empty(n, np.uint64)
-    for s in range(0, n, _CHUNK):
-        key[s : s + _CHUNK] = _row_hash(rows(slice(s, min(n, s + _CHUNK))))
-    key &= ~low
-    for s in range(0, n, _CHUNK):  # few large temporaries: a fresh large array costs its page faults
-        key[s : s + _CHUNK] |= np.arange(s, min(n, s + _CHUNK), dtype=np.uint64)
+
+    def hashed(s: int, e: int, out: np.ndarray = key) -> None:  # (chunks: few large temporaries; two threads for a large mesh)
+        k = out[s:e]
+        k[:] = _row_hash(rows(slice(s, e)))
+        k &= ~low
+        k |= np.arange(s, e, dtype=np.uint64)
+
+    for_chunks(hashed, n, _CHUNK)
     key.sort()
     order = np.bitwise_and(key, low).view(np.int64)
     key >>= np.uint64(bits)
@@ -95,16 +100,14 @@ def group_rows(rows, n: int | None = None) -> np.ndarray:
     first[order] = order.take(heads).take(gid)  # the smallest index of each row's group
     del order, gid, heads, key
     # every row against its group's first, in file order (the first is usually close by)
-    bad = []
-    for s in range(0, n, _CHUNK):
-        e = min(n, s + _CHUNK)
+    def mismatched(s: int, e: int) -> np.ndarray:
         a, b = rows(slice(s, e)), rows(first[s:e])
         ne = a[:, 0] != b[:, 0]
         for j in range(1, a.shape[1]):  # column by column: faster than a reduction along the short axis
             ne |= a[:, j] != b[:, j]
-        diff = np.flatnonzero(ne)
-        if len(diff):
-            bad.append(first[s + diff])
+        return first[s + np.flatnonzero(ne)]
+
+    bad = [x for x in for_chunks(mismatched, n, _CHUNK) if len(x)]
     if bad:
         _regroup(rows, first, np.unique(np.concatenate(bad)))
     return first

@@ -29,15 +29,15 @@ the world frame (its exact surfaces are not moved).
 from __future__ import annotations
 
 import math
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..geometry.index import PARALLEL_BUILD_MIN_FACES, FaceIndex, build_caches, face_order, vertex_dots
+from ..geometry.index import FaceIndex, build_caches, face_order, vertex_dots
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane, plane_basis
+from ..parallel import Background, for_chunks
 from ..tolerances import FRAME_RTOL
 from .coverage import unreached_regions
 from .params import SliceParams
@@ -49,6 +49,18 @@ __all__ = ["PartFrame", "part_frame", "slice_in_part_frame"]
 HARMONICS = (2, 3, 4, 5, 6)
 #: cached arrays of a mesh that depend only on its topology (shared by the moved copy)
 _TOPOLOGY = ("_edge_data", "edges", "face_edges", "edge_face_count", "face_neighbors", "boundary_edge_count")
+
+
+#: Terms per chunk of :func:`exact_sum` (large sums are split over two threads).
+_SUM_CHUNK = 1 << 17
+
+
+def _grid_part(r: np.ndarray, hi: np.ndarray, big: float) -> float:
+    """The sum of the multiples of ``g`` nearest ``r`` (``big = 1.5 * 2**52 g``); ``r`` keeps the remainders."""
+    np.add(r, big, out=hi)
+    hi -= big
+    r -= hi  # exact (Sterbenz: |r| <= g / 2)
+    return float(hi.sum())  # exact: multiples of g below 2**53 g
 
 
 def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
@@ -66,18 +78,20 @@ def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
     parts = []
     hi = np.empty_like(r) if len(r) >= 4 else None
     for _ in range(passes):
-        m = max(float(r.max()), -float(r.min())) if len(r) else 0.0  # max |r| without an |r| array
+        # max |r| without an |r| array (a NaN or an infinity anywhere ends the sum as before)
+        ends = [v for s in for_chunks(lambda s, e, r=r: (float(r[s:e].max()), -float(r[s:e].min())), len(r), _SUM_CHUNK) for v in s]
+        m = max(ends) if ends and all(math.isfinite(v) for v in ends) else math.nan
         if m == 0.0 or not math.isfinite(m):
             break
         g = math.ldexp(1.0, math.frexp(m * len(r))[1] - 52)
         if hi is not None:  # |r| < 2**50 g: adding and taking away 1.5 * 2**52 g rounds to a multiple of g, ties to even
             big = 1.5 * math.ldexp(g, 52)  # (the same multiples as np.round(r / g) * g, in two passes over r)
-            np.add(r, big, out=hi)
-            hi -= big
+            # every partial sum of the multiples is exact (module docstring), so the chunks' sums add up exactly
+            parts.extend(for_chunks(lambda s, e, r=r, hi=hi, big=big: _grid_part(r[s:e], hi[s:e], big), len(r), _SUM_CHUNK))
         else:
             hi = np.round(r / g) * g
-        parts.append(float(hi.sum()))  # exact: multiples of g below 2**53 g
-        r -= hi  # exact (Sterbenz: |r| <= g / 2)
+            parts.append(float(hi.sum()))  # exact: multiples of g below 2**53 g
+            r -= hi  # exact (Sterbenz: |r| <= g / 2)
     return float(math.fsum(parts)) if parts else float(np.asarray(x, dtype=np.float64).sum())
 
 
@@ -124,11 +138,17 @@ def _axis_angle(u: np.ndarray, v: np.ndarray, a: np.ndarray) -> float:
     r2 = u * u
     r2 += v * v  # |z|**2 (only a threshold's scale below)
     zk = z.copy()
+    w = np.empty_like(z)
+
+    def power(s: int, e: int, k: int) -> None:  # z**k and a z**k, elementwise (chunks on two threads)
+        zk[s:e] *= z[s:e]
+        if k in HARMONICS:
+            np.multiply(a[s:e], zk[s:e], out=w[s:e])
+
     for k in range(2, max(HARMONICS) + 1):
-        zk *= z
+        for_chunks(lambda s, e, k=k: power(s, e, k), len(z), _SUM_CHUNK)
         if k not in HARMONICS:
             continue
-        w = a * zk
         c, s = exact_sum(w.real), exact_sum(w.imag)
         # (the bound only scales a threshold: its rounding cannot change an exact sum)
         if math.hypot(c, s) <= FRAME_RTOL * float(np.sum(a * (r2 if k == 2 else r2 ** (k / 2)))):
@@ -180,32 +200,6 @@ def part_frame(mesh: Mesh, origin: np.ndarray, normal: np.ndarray) -> PartFrame:
     return PartFrame(centre, np.asarray(origin, dtype=np.float64).copy(), np.array([X, Y, n]))
 
 
-class _Background:
-    """``fn()`` on a second thread for a mesh of ``PARALLEL_BUILD_MIN_FACES`` faces or more (numpy
-    releases the GIL), else at once; :meth:`result` waits for it and re-raises what it raised."""
-
-    def __init__(self, fn: Callable[[], object], n_faces: int) -> None:
-        self._fn, self._value, self._error, self._thread = fn, None, None, None
-        if n_faces >= PARALLEL_BUILD_MIN_FACES:
-            self._thread = threading.Thread(target=self._run, name="nuslice-frame", daemon=True)
-            self._thread.start()
-        else:
-            self._run()
-
-    def _run(self) -> None:
-        try:
-            self._value = self._fn()
-        except BaseException as exc:  # handed to the waiting thread
-            self._error = exc
-
-    def result(self):
-        if self._thread is not None:
-            self._thread.join()
-        if self._error is not None:
-            raise self._error
-        return self._value
-
-
 def _local_mesh(mesh: Mesh, frame: PartFrame, *, order: np.ndarray | None = None,
                 centroids: np.ndarray | None = None) -> Mesh:
     """``mesh`` moved into ``frame``, with its topology, areas, turned normals and spatial index
@@ -218,7 +212,7 @@ def _local_mesh(mesh: Mesh, frame: PartFrame, *, order: np.ndarray | None = None
     local = Mesh(frame.to_local(mesh.vertices), mesh.faces, closed=mesh.closed)
     if centroids is not None:
         local.__dict__["face_centroids"] = centroids
-    index = _Background(lambda: FaceIndex(local.vertices, local.faces, order=order), mesh.n_faces)
+    index = Background(lambda: FaceIndex(local.vertices, local.faces, order=order), mesh.n_faces, name="nuslice-index")
     for name in _TOPOLOGY:  # topology does not move: share it
         if name in mesh.__dict__:
             local.__dict__[name] = mesh.__dict__[name]
@@ -265,7 +259,7 @@ def _framed(mesh: Mesh, params: SliceParams) -> tuple[PartFrame, Mesh]:
     _drop_geometry_caches(mesh, keep=("face_centroids",))
     # the faces' order in the spatial index, from where the part stands (a rigid motion keeps
     # neighbours near), sorted on a second thread while the frame is found on this one
-    order = _Background(lambda: face_order(mesh.vertices, mesh.faces, mesh.face_centroids), mesh.n_faces)
+    order = Background(lambda: face_order(mesh.vertices, mesh.faces, mesh.face_centroids), mesh.n_faces, name="nuslice-order")
     frame = part_frame(mesh, params.base_origin, params.base_normal)
     centroids = frame.to_local(mesh.face_centroids)  # moved, not computed again from the moved corners
     centroids.setflags(write=False)

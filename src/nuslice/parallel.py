@@ -1,0 +1,169 @@
+"""Large elementwise work split over two threads (numpy releases the GIL in large array operations).
+
+Two helpers, used by the mesh preparation, the mesh caches and the part frame on
+large meshes:
+
+* :func:`for_chunks` runs ``fn(start, stop)`` over the chunks of a range of rows,
+  the first half of the chunks on the calling thread and the second half on one
+  worker thread, and returns the results in chunk order;
+* :class:`Background` runs one job on a second thread while the calling thread
+  does something else;
+* :func:`prefetch` imports a heavy module on a second thread before a large job
+  needs it.
+
+The results are the same bit for bit as on one thread: only work whose value
+for a row does not depend on which other rows are computed with it is split
+(each chunk writes its own rows of a preallocated output, or returns a value the
+caller combines in chunk order), so the split changes when a row is computed,
+never how.
+
+Both are off (everything on the calling thread) for fewer than
+:data:`MIN_ROWS` rows, on a machine with one usable core, inside a worker or
+background thread (no nested splits: a worker never waits for another), and with
+``NUSLICE_WORKERS=1`` in the environment. A split while a :class:`Background`
+job runs shares the two cores with it (the operating system interleaves them; no
+work is lost, and the split's second half goes on alone once the job is done).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import os
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
+
+__all__ = ["MIN_ROWS", "Background", "for_chunks", "prefetch", "workers"]
+
+T = TypeVar("T")
+
+#: Rows below which a job stays on the calling thread (the hand-over costs more than it saves).
+MIN_ROWS = 200_000
+
+_lock = threading.Lock()
+_local = threading.local()
+_pool: ThreadPoolExecutor | None = None
+
+
+def workers() -> int:
+    """Threads a job may use: 2 on a machine with two or more usable cores, else 1.
+
+    ``NUSLICE_WORKERS=1`` in the environment keeps everything on the calling thread.
+    """
+    if os.environ.get("NUSLICE_WORKERS", "").strip() == "1":
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def _mark_worker() -> None:
+    _local.worker = True
+
+
+def _executor() -> ThreadPoolExecutor:
+    global _pool
+    if _pool is None:
+        with _lock:
+            if _pool is None:
+                _pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nuslice-worker", initializer=_mark_worker)
+    return _pool
+
+
+def _split(rows: int) -> bool:
+    """Whether a job of ``rows`` rows is split over two threads now."""
+    return rows >= MIN_ROWS and not getattr(_local, "worker", False) and workers() > 1
+
+
+def for_chunks(fn: Callable[[int, int], T], n: int, chunk: int) -> list[T]:
+    """``[fn(s, min(n, s + chunk)) for s in range(0, n, chunk)]``, over two threads for a large ``n``.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(start, stop)`` for one chunk of rows. It must only write rows
+        ``start:stop`` of shared outputs (chunks run concurrently).
+    n : int
+        Number of rows.
+    chunk : int
+        Rows per chunk (positive).
+
+    Returns
+    -------
+    list
+        The chunks' results, in chunk order (empty for ``n == 0``).
+
+    Notes
+    -----
+    When a chunk raises, the other thread's chunks are waited for and the first
+    error (in chunk order) is raised.
+    """
+    starts: Sequence[int] = range(0, n, chunk)
+    if len(starts) < 2 or not _split(n):
+        return [fn(s, min(n, s + chunk)) for s in starts]
+    half = (len(starts) + 1) // 2
+    future = _executor().submit(lambda: [fn(s, min(n, s + chunk)) for s in starts[half:]])
+    try:
+        first = [fn(s, min(n, s + chunk)) for s in starts[:half]]
+    except BaseException:
+        with contextlib.suppress(BaseException):  # the calling thread's error (an earlier chunk) is the one raised
+            future.result()
+        raise
+    return first + future.result()
+
+
+class Background:
+    """``fn()`` on a second thread for a job of ``rows`` rows or more (:data:`MIN_ROWS`), else at once.
+
+    :meth:`result` waits for it and re-raises what it raised. Inside the job,
+    :func:`for_chunks` keeps its work on the job's thread.
+    """
+
+    def __init__(self, fn: Callable[[], object], rows: int, *, name: str = "nuslice-background") -> None:
+        self._fn, self._value, self._error, self._thread = fn, None, None, None
+        if _split(rows):
+            self._thread = threading.Thread(target=self._run_marked, name=name, daemon=True)
+            self._thread.start()
+        else:
+            self._run()
+
+    def _run(self) -> None:
+        try:
+            self._value = self._fn()
+        except BaseException as exc:  # handed to the waiting thread
+            self._error = exc
+
+    def _run_marked(self) -> None:
+        _local.worker = True
+        self._run()
+
+    def result(self):
+        """The job's value (waits for it); re-raises its error."""
+        if self._thread is not None:
+            self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
+def prefetch(module: str) -> None:
+    """Import ``module`` on a second thread (at once returns; nothing when it is imported already
+    or the machine has one usable core): a later import of it finds it done or waits for it.
+
+    For a heavy import that a large job needs later (``scipy.sparse.csgraph`` for the
+    shells of a mesh): its Python-level work overlaps the job's numpy work, which
+    releases the GIL. An error is left for the later import to raise.
+    """
+    if module in sys.modules or workers() < 2:
+        return
+
+    def load() -> None:
+        with contextlib.suppress(BaseException):  # (the import on the calling thread raises it again, where it is handled)
+            importlib.import_module(module)
+
+    threading.Thread(target=load, name="nuslice-import", daemon=True).start()

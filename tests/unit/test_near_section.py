@@ -126,3 +126,71 @@ def test_inside_loops_of_a_section_with_a_hole():
     assert inside_loops(sec, [outer], pts).tolist() == [True, True, False, True]
     assert inside_loops(sec, [inner], pts).tolist() == [False, True, False, False]
     assert inside_loops(sec, [], pts).tolist() == [False] * 4
+
+
+def _dense_closure(sec, seeds):
+    """The closure as first written: every pair of boxes at once (a (k, k) table)."""
+    closed = np.flatnonzero(sec.closed)
+    out = np.zeros(sec.n_loops, bool)
+    take = np.asarray(seeds, bool)[closed]
+    if not take.any() or take.all():
+        out[closed[take]] = True
+        return out
+    p2 = sec.plane.to_2d(sec.points)
+    lo = np.minimum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
+    hi = np.maximum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
+    from nuslice.tolerances import CULL_RTOL
+
+    tol = CULL_RTOL * float(np.abs(p2).max(initial=1.0))
+    meet = np.all((lo[:, None, :] <= hi[None, :, :] + tol) & (hi[:, None, :] >= lo[None, :, :] - tol), axis=2)
+    while True:
+        more = take | meet[take].any(axis=0)
+        if (more == take).all():
+            break
+        take = more
+    out[closed[take]] = True
+    return out
+
+
+def _squares(centres, half):
+    """A Section of closed squares (centre (k, 2), half sizes (k,)) in the plane z = 0."""
+    from nuslice.geometry.section import Section
+
+    k = len(centres)
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+    pts = (centres[:, None, :] + half[:, None, None] * corners[None]).reshape(-1, 2)
+    pts = np.column_stack([pts, np.zeros(len(pts))])
+    empty = Section.empty(Plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]))
+    return type(empty)(**{**{f: getattr(empty, f) for f in empty.__dataclass_fields__},
+                          "points": pts, "offsets": np.arange(0, 4 * k + 1, 4), "faces": np.zeros(4 * k, np.int64),
+                          "edges": np.zeros(4 * k, np.int64), "closed": np.ones(k, bool)})
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_nesting_closure_equals_the_dense_table(seed, monkeypatch):
+    from nuslice.geometry import regions
+
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(2, 400))
+    sec = _squares(rng.uniform(0, 100, (k, 2)), rng.uniform(0.1, 6.0, k))
+    seeds = rng.random(k) < rng.choice([0.01, 0.1, 0.5])
+    monkeypatch.setattr(regions, "BOX_TESTS", int(rng.choice([1, 7, 1000, 1 << 20])))  # tiny blocks too
+    assert np.array_equal(regions.nesting_closure(sec, seeds), _dense_closure(sec, seeds))
+
+
+def test_nesting_closure_of_many_loops_keeps_its_memory_bounded():
+    import tracemalloc
+
+    from nuslice.geometry.regions import nesting_closure
+
+    k = 20_000  # a dense (k, k, 2) table would need 800 MB
+    i = np.arange(k)
+    sec = _squares(np.column_stack([(i % 200) * 3.0, (i // 200) * 3.0]), np.full(k, 1.0))  # a grid of squares 1 mm apart
+    seeds = np.zeros(k, bool)
+    seeds[0] = True
+    tracemalloc.start()
+    got = nesting_closure(sec, seeds)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert got.sum() == 1 and got[0]  # nothing meets the first square
+    assert peak < 64 * 2**20

@@ -31,6 +31,10 @@ def signed_areas(sec: Section) -> np.ndarray:
     return area
 
 
+#: Box pairs tested at once by :func:`nesting_closure` (bounds its temporaries to a few MB).
+BOX_TESTS = 1 << 20
+
+
 def nesting_closure(sec: Section, seeds: np.ndarray) -> np.ndarray:
     """(l,) bool: the closed loops that may nest with ``seeds`` (l,) bool, transitively.
 
@@ -40,6 +44,10 @@ def nesting_closure(sec: Section, seeds: np.ndarray) -> np.ndarray:
     nothing changes: no loop outside the answer contains, or lies inside, a loop
     of it. :func:`classify_loops` limited to these loops (``among``) gives every
     one of them the hole flag and region of the whole section.
+
+    The boxes newly taken are tested against the loops not taken yet, in blocks of
+    at most :data:`BOX_TESTS` pairs: memory stays bounded on a section of many
+    thousand loops (the time is at most quadratic in the loops, as before).
     """
     closed = np.flatnonzero(sec.closed)
     out = np.zeros(sec.n_loops, bool)
@@ -50,12 +58,17 @@ def nesting_closure(sec: Section, seeds: np.ndarray) -> np.ndarray:
     p2 = sec.plane.to_2d(sec.points)
     lo, hi = np.minimum.reduceat(p2, sec.offsets[:-1], axis=0)[closed], np.maximum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
     tol = CULL_RTOL * float(np.abs(p2).max(initial=1.0))  # (rounding never separates boxes that touch)
-    meet = np.all((lo[:, None, :] <= hi[None, :, :] + tol) & (hi[:, None, :] >= lo[None, :, :] - tol), axis=2)
-    while True:
-        more = take | meet[take].any(axis=0)
-        if (more == take).all():
-            break
-        take = more
+    front, rest = np.flatnonzero(take), np.flatnonzero(~take)
+    while len(front) and len(rest):  # the loops taken last against those not taken yet
+        hit = np.zeros(len(rest), bool)
+        up, down = hi[rest] + tol, lo[rest] - tol
+        step = max(1, BOX_TESTS // len(rest))
+        for s in range(0, len(front), step):
+            f = front[s : s + step]
+            meet = (lo[f, None, :] <= up[None, :, :]) & (hi[f, None, :] >= down[None, :, :])
+            hit |= (meet[:, :, 0] & meet[:, :, 1]).any(axis=0)
+        front, rest = rest[hit], rest[~hit]
+        take[front] = True
     out[closed[take]] = True
     return out
 

@@ -37,6 +37,17 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def _judge(result) -> tuple[float, float, int, float]:
+    """A result's support area (mm^2, 45 deg), mean cusp, merge layers outside the window and unsliced area.
+
+    What :mod:`nuslice.slicing.plans` compares a part's plans by; the metrics are
+    imported on first use, as the facade's lazy names are (``slice`` need not load them).
+    """
+    pm = importlib.import_module(".metrics.part", __package__).part_metrics(result)
+    outside = sum(1 for l in result.layers if l.step == "merge-outside")
+    return pm.support_area_mm2, pm.cusp_mean, outside, pm.unsliced_area_mm2
+
+
 def slice_mesh(
     mesh_or_path,
     *,
@@ -175,5 +186,7 @@ def slice_mesh(
     for key, value in (("fronts", fronts), ("unreached", unreached), ("order", order)):
         if value is not None:
             options[key] = value
+    if strategy == STRATEGY:
+        options["judge"] = _judge  # a foot's first layer: the best of a few plans as measured (nuslice.slicing.plans)
     # sliced in the part's own frame (nuslice.slicing.frame): a rigid motion of the part moves its layers with it
     return slice_in_part_frame(run, mesh, params, input_info=info, progress=progress, **options)

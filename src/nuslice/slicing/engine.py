@@ -42,13 +42,14 @@ from ..geometry.section import section
 from ..tolerances import CAP_RTOL, SECTION_EPS
 from .cut import Cut, cap_cut, cut_plane, height_above, remainder
 from .finish import finish
-from .fronts import Draft, FrontRun, Top, height_key, make_top, split_groups, subset_top
+from .fronts import Draft, FrontRun, Top, make_top, next_front, split_groups, subset_top
 from .growth import slice_unreached
 from .hints import tree_hints
 from .lookahead import first_layer
 from .marks import FaceMarks
 from .merge import resolve_waiting, try_merge
 from .params import SliceParams, make_params
+from .plans import best_result
 from .step import Candidate, GaussFitStepper, StepContext, Stepper
 
 __all__ = ["slice_prepared", "Candidate", "GaussFitStepper", "SliceParams", "StepContext", "Stepper", "make_params", "FRONTS", "UNREACHED"]
@@ -88,6 +89,7 @@ class Tree:
         self.eps = SECTION_EPS * mesh.scale
         self.scratch = FaceScratch(mesh.n_faces)  # the run's scratch arrays, not the frozen mesh's
         self._first_forced = None  # the candidate a look-ahead trial forces (slicing.lookahead)
+        self.plate_height, self.foot_tried = params.layer_height, False  # a plan's plate layer (slicing.plans)
         self.win = params.window
         self.base = Plane(params.base_origin, params.base_normal)
         self.total_area = float(mesh.face_areas.sum())
@@ -411,24 +413,11 @@ class Tree:
         return "done"
 
 
-def _next_front(tree: Tree) -> FrontRun | None:
-    """The active front whose top is lowest along the base normal (the tree grows evenly)."""
-    best, key = None, None
-    n0 = tree.base.normal
-    for f in tree.fronts:
-        if f.status != "active":
-            continue
-        k = (height_key(float(f.top.plane.origin @ n0), tree.mesh.scale), f.id)
-        if key is None or k < key:
-            best, key = f, k
-    return best
-
-
 def grow(tree: Tree, stepper: Stepper) -> None:
     """Step the active fronts (the lowest first) until every front is closed, split or merged."""
     p = tree.params
     while True:
-        front = _next_front(tree)
+        front = next_front(tree)
         if front is None:
             if not resolve_waiting(tree):
                 return
@@ -467,6 +456,7 @@ def slice_prepared(
     fronts: str = "single",
     unreached: str = "report",
     order: str = "height",
+    judge: Callable | None = None,
 ):
     """Slice ``mesh`` with validated ``params`` (the engine behind :func:`nuslice.slice_mesh`).
 
@@ -480,6 +470,7 @@ def slice_prepared(
     ``unreached`` is ``"report"`` or ``"slice"`` (only with ``fronts="branch"``:
     what no front reached becomes fronts of its own); ``order`` is the build order
     of a tree, ``"height"`` or ``"branch"`` (:func:`nuslice.slicing.fronts.build_order`).
+    ``judge(result)`` rates a result: with it, a part whose foot has something to save is sliced with other first layers too, the best kept (:mod:`nuslice.slicing.plans`).
     """
     if fronts not in FRONTS:
         raise ParameterError(f"fronts must be one of {', '.join(FRONTS)}, got {fronts!r}")
@@ -488,11 +479,20 @@ def slice_prepared(
     if unreached == "slice" and fronts == "single":
         raise ParameterError("unreached='slice' needs fronts='branch' (a single stack can only report what it did not reach)")
     t0 = time.perf_counter()
-    tree = Tree(mesh, params, progress, branch=fronts == "branch")
-    tree.unreached_mode = unreached
     stepper = stepper or GaussFitStepper()
-    tree.stepper = stepper
-    grow(tree, stepper)
-    if fronts == "branch" and unreached == "slice":
-        slice_unreached(tree, lambda: grow(tree, stepper))
-    return finish(tree, input_info=input_info, strategy=strategy, order=order, elapsed=time.perf_counter() - t0)
+
+    def build(plate_height: float | None = None, watch=None) -> Tree:
+        tree = Tree(mesh, params, progress, branch=fronts == "branch")
+        tree.unreached_mode, tree.stepper = unreached, stepper
+        if plate_height is not None:  # an other plan's plate layer, its growth watched (slicing.plans)
+            tree.plate_height, tree.progress = plate_height, watch(tree)
+        grow(tree, stepper)
+        if fronts == "branch" and unreached == "slice":
+            slice_unreached(tree, lambda: grow(tree, stepper))
+        return tree
+
+    done = lambda tree: finish(tree, input_info=input_info, strategy=strategy, order=order, elapsed=time.perf_counter() - t0)
+    tree = build()
+    if tree.foot_tried and judge is not None:  # a foot had something to save: other plans sliced, the best kept
+        return best_result(tree, build, done, judge)
+    return done(tree)

@@ -27,7 +27,7 @@ from ..geometry.section import Section
 from ..tolerances import HEIGHT_TIE_RTOL
 from .connectivity import band_components
 
-__all__ = ["Draft", "FrontRun", "Top", "build_order", "make_top", "split_groups", "subset_top", "ORDERS", "TOP_HISTORY"]
+__all__ = ["Draft", "FrontRun", "Top", "build_order", "make_top", "next_front", "split_groups", "subset_top", "ORDERS", "TOP_HISTORY"]
 
 #: Build orders: ``"height"`` interleaves fronts (the lowest ready layer next),
 #: ``"branch"`` finishes a front before the next one starts.
@@ -275,3 +275,16 @@ def build_order(drafts: dict[int, Draft], heights: dict[int, float], rule: str) 
     if len(out) != len(drafts):  # pragma: no cover - a cycle would be an engine bug
         raise RuntimeError("the layer tree has a cycle")
     return out
+
+
+def next_front(tree) -> FrontRun | None:
+    """The active front whose top is lowest along the base normal (the tree grows evenly)."""
+    best, key = None, None
+    n0 = tree.base.normal
+    for f in tree.fronts:
+        if f.status != "active":
+            continue
+        k = (height_key(float(f.top.plane.origin @ n0), tree.mesh.scale), f.id)
+        if key is None or k < key:
+            best, key = f, k
+    return best

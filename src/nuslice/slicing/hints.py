@@ -29,7 +29,7 @@ def tree_hints(tree, front: FrontRun) -> list[Candidate]:
     """The candidates to try first for ``front``'s next layer (possibly none)."""
     p = tree.params
     if on_plate_foot(tree, front):
-        return [Candidate("plate", tree.base.normal, p.layer_height, correctable=False)]
+        return [Candidate("plate", tree.base.normal, tree.plate_height, correctable=False)]
     flat = flat_underside(tree, front)
     # a front steered towards a merge keeps its target: only a flat face across that direction ends its layer
     if flat is not None and (front.steer is None or float(flat.direction @ front.steer) >= np.cos(np.radians(FLAT_DEG))):

@@ -53,6 +53,7 @@ def first_layer(tree, front: FrontRun, stepper, candidates: list[Candidate]) -> 
     axis = _axis(tree, front)
     if axis is None or float(axis @ tree.base.normal) >= 1 - AXIS_EPS:
         return candidates  # no axis, or straight up: the plate plan
+    tree.foot_tried = True  # something to save at a foot: the part's other plans are tried too (slicing.plans)
     plate = _try(tree, front, stepper, candidates[0])
     if plate is None or plate[-1] <= 0:
         return candidates

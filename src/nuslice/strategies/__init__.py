@@ -17,7 +17,7 @@ __all__ = ["register", "get_strategy", "strategy_names", "STRATEGIES", "adaptive
 
 
 @register(STRATEGY)
-def gauss_fit(mesh, params, *, input_info, progress=None, fronts=None, unreached=None, order="height", **options):
+def gauss_fit(mesh, params, *, input_info, progress=None, fronts=None, unreached=None, order="height", judge=None, **options):
     """The paper's method: Gauss-map plane fit, translate/rotate into the window.
 
     ``fronts="branch"`` (default) follows every branch with a front of its own and
@@ -26,6 +26,8 @@ def gauss_fit(mesh, params, *, input_info, progress=None, fronts=None, unreached
     then only reported). ``order`` is the build order of a tree (``"height"`` or
     ``"branch"``). A zero-width window (``min_thickness == max_thickness``) is
     exact uniform planar slicing: one stack unless ``fronts="branch"`` is asked for.
+    ``judge(result)`` rates a result so that the better of a few first layers is kept
+    where a foot has something to save (:mod:`nuslice.slicing.plans`; the API passes the metrics').
     """
     no_options(STRATEGY, options)
     if fronts is None:
@@ -33,6 +35,6 @@ def gauss_fit(mesh, params, *, input_info, progress=None, fronts=None, unreached
     if unreached is None:
         unreached = "slice" if fronts == "branch" else "report"
     return slice_prepared(
-        mesh, params, input_info=input_info, progress=progress, strategy=STRATEGY, fronts=fronts, unreached=unreached, order=order
+        mesh, params, input_info=input_info, progress=progress, strategy=STRATEGY, fronts=fronts, unreached=unreached, order=order, judge=judge
     )
 

@@ -1,0 +1,108 @@
+"""A foot's first layer chosen over the whole part (branch-wise slicing; docs/algorithm-notes.md, "Feet on the plate").
+
+A root front whose foot faces down near the plate starts with a layer parallel to
+the plate (:func:`nuslice.slicing.hints.on_plate_foot`), ``layer_height`` thick.
+A thicker first layer, up to ``max_thickness``, puts more of a flaring foot on the
+plate (its facets rest on it), but it also moves every plane above: on a part whose
+tree of fronts is sensitive to its first planes (which fronts merge, where a ring
+closes), what a short look-ahead saves at the foot can be lost many layers higher.
+So the part is sliced once per plan and the plans are compared as sliced, by the
+caller's ``judge`` (the metrics; slicing does not import them):
+
+* the default plan (plate layers ``layer_height`` thick) first; only when some root
+  front's foot had something to save (:func:`nuslice.slicing.lookahead.first_layer`
+  tried its plans there) are the others tried, each a whole tree grown again;
+* plate layers ``(layer_height + max_thickness) / 2`` and ``max_thickness`` thick.
+
+A plan replaces the best one only when ``judge`` finds it no worse in anything
+(:func:`beats`): less support (by at least ``MIN_GAIN`` of it), no higher mean cusp,
+no more merge layers outside the window, no more surface unsliced. A plan's growth
+is abandoned as soon as the area its layers leave overhanging (each face counted
+in the layer that first reached it, as the look-ahead counts it; scaled by the
+default plan's ratio of the metrics' support to it) reaches the best plan's support.
+The abandon rule only saves time: what is kept is always the judge's choice. The cost is one growth per plan on
+such parts, none on the others.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ..defaults import SUPPORT_ANGLE_DEG
+from ..tolerances import CAP_RTOL
+
+__all__ = ["beats", "best_result", "plate_heights", "MIN_GAIN"]
+
+#: An other plan wins only when it saves at least this fraction of the best one's support.
+MIN_GAIN = 0.02
+#: A judge's verdict: (support area mm^2, mean cusp mm, merge layers outside the window, unsliced mm^2).
+Verdict = tuple[float, float, int, float]
+
+
+def beats(a: Verdict, b: Verdict) -> bool:
+    """Whether plan ``a`` is better than ``b``: less support, nothing else worse."""
+    return a[0] < (1 - MIN_GAIN) * b[0] and a[1] <= b[1] + 1e-9 and a[2] <= b[2] and a[3] <= b[3] + 1e-9
+
+
+class _OverBudget(Exception):
+    """Raised from inside a plan's growth once it has lost."""
+
+
+def plate_heights(params) -> list[float]:
+    """The plate layer thicknesses of the other plans (none when the window has no room above ``layer_height``)."""
+    h, b = params.layer_height, params.max_thickness - params.window.tol
+    if b <= h * (1 + CAP_RTOL):
+        return []
+    return [0.5 * (h + b), b]
+
+
+def overhanging(tree) -> float:
+    """Area (mm^2) of the faces the tree's layers reached first that overhang their layer (those on the plate: 0)."""
+    sin = np.sin(np.radians(SUPPORT_ANGLE_DEG))
+    total = 0.0
+    for uid, d in tree.drafts.items():
+        got = tree.claimed.get(uid)
+        if not got or (not d.parents and not d.support):
+            continue  # nothing, or deposited on the plate: its facets rest on it
+        faces = np.concatenate(got)
+        total += float(tree.mesh.face_areas[faces][-(tree.mesh.face_normals[faces] @ d.plane.normal) > sin].sum())
+    return total
+
+
+def _watch(limit: float) -> Callable:
+    """For a plan's tree: a progress callback that stops its growth once it leaves ``limit`` mm^2 overhanging."""
+
+    def watch(tree) -> Callable[[float, int], None]:
+        def check(fraction: float, count: int) -> None:
+            if overhanging(tree) >= limit:
+                raise _OverBudget
+
+        return check
+
+    return watch
+
+
+def best_result(first, build: Callable, finish: Callable, judge: Callable):
+    """The result of the best plan: ``first`` (the default plan's grown tree) or another one.
+
+    ``build(plate_height, watch)`` grows a new tree whose plate layers are
+    ``plate_height`` thick, ``watch(tree)`` giving its progress callback;
+    ``finish(tree)`` makes its result; ``judge(result)`` its :data:`Verdict`.
+    """
+    best = finish(first)
+    verdict = judge(best)
+    # the tree's own count is below the metrics' (a face's layer differs, the plate's slab): scaled by the first plan's
+    ratio = overhanging(first) / verdict[0] if verdict[0] > 0 else 1.0
+    for h in plate_heights(first.params):
+        try:
+            tree = build(h, _watch(ratio * (1 - MIN_GAIN) * verdict[0]))
+        except _OverBudget:
+            continue
+        tree.progress = first.progress  # the caller's callback again (finish reports the end)
+        result = finish(tree)
+        v = judge(result)
+        if beats(v, verdict):
+            best, verdict = result, v
+    return best

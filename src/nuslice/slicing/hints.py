@@ -27,7 +27,6 @@ __all__ = ["flat_underside", "on_plate_foot", "tree_hints"]
 
 def tree_hints(tree, front: FrontRun) -> list[Candidate]:
     """The candidates to try first for ``front``'s next layer (possibly none)."""
-    p = tree.params
     if on_plate_foot(tree, front):
         return [Candidate("plate", tree.base.normal, tree.plate_height, correctable=False)]
     flat = flat_underside(tree, front)

@@ -52,8 +52,7 @@ def first_layer(tree, front: FrontRun, stepper, candidates: list[Candidate]) -> 
         return candidates
     axis = _axis(tree, front)
     if axis is None or float(axis @ tree.base.normal) >= 1 - AXIS_EPS:
-        return candidates  # no axis, or straight up: the plate plan
-    tree.foot_tried = True  # something to save at a foot: the part's other plans are tried too (slicing.plans)
+        return candidates  # nothing to save, no axis, or straight up: the plate plan
     plate = _try(tree, front, stepper, candidates[0])
     if plate is None or plate[-1] <= 0:
         return candidates
@@ -70,13 +69,15 @@ def _axis(tree, front: FrontRun) -> np.ndarray | None:
 
     None when there are too few faces, or when no face between ``layer_height`` and
     ``LOOK_TO`` max_thickness above the plate overhangs the base normal by more than the
-    support angle (nothing for a tilted first layer to save: no plans are tried).
+    support angle (nothing for a tilted first layer to save: no plans are tried). When
+    some face does, ``tree.foot_tried`` is set (the part's plans, :mod:`nuslice.slicing.plans`).
     """
     p, top, mesh = tree.params, front.top, tree.mesh
     faces = band_components(mesh, top.plane, -tree.eps, LOOK_TO * p.max_thickness, np.unique(top.seeds), front.mask)[0]
     h = top.plane.signed_distance(mesh.face_centroids[faces]) if len(faces) else np.zeros(0)
     if not (-(mesh.face_normals[faces[h > p.layer_height]] @ tree.base.normal) > np.sin(np.radians(SUPPORT_ANGLE_DEG))).any():
         return None
+    tree.foot_tried = True  # something to save at a foot: the part's other plate layers are tried too (slicing.plans)
     if len(faces):
         faces = faces[h >= LOOK_FROM * p.max_thickness]
     if len(faces) < 6:

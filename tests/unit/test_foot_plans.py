@@ -1,0 +1,123 @@
+"""A foot's plate layer chosen over the whole part (``nuslice.slicing.plans``, issue 8).
+
+The flared foot (``fixtures.parts.flared_foot``): a column of radius 16 mm on a foot
+that flares from radius 6 mm on the plate to 16 mm at z = 6, its surface facing down
+59 deg off the vertical. It is round, so no tilt helps (one side gains what the other
+loses) and every layer through the flare leaves it overhanging; only what the first
+layer holds rests on the plate. The flare's area between heights ``z`` and 6 is
+proportional to ``(r(z) + 16) (6 - z)``, ``r(z) = 6 + 10 z / 6``: above z = 2 (the
+plate layer ``layer_height`` thick) 101 units, above z = 3 (``max_thickness`` thick)
+81, so the thick plate layer needs about 0.80 times the support.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import nuslice
+from fixtures import parts as P
+from invariants import check_result
+from nuslice.metrics import part_metrics
+from nuslice.slicing import plans
+
+A, H, B = 1.0, 2.0, 3.0
+
+
+@pytest.fixture(scope="module")
+def runs():
+    tm = P.flared_foot()
+    kw = dict(layer_height=H, min_thickness=A, max_thickness=B)
+    chosen = nuslice.slice_mesh(tm, **kw)
+    saved = plans.plate_heights
+    plans.plate_heights = lambda params: []  # the default plan alone
+    try:
+        default = nuslice.slice_mesh(tm, **kw)
+    finally:
+        plans.plate_heights = saved
+    flat = nuslice.slice_mesh(tm, strategy="uniform", **kw)
+    return chosen, default, flat
+
+
+def test_the_thick_plate_layer_is_chosen_and_every_layer_is_in_the_window(runs):
+    chosen, default, _ = runs
+    check_result(chosen, A, B, H, require_all_sliced=True)
+    check_result(default, A, B, H, require_all_sliced=True)
+    assert default.layers[0].step == "plate" and abs(default.layers[0].thickness_max - H) < 1e-6
+    first = chosen.layers[0]
+    assert first.step == "plate" and first.parent is None
+    assert B - 0.005 * H <= first.thickness_min <= first.thickness_max <= B  # max_thickness, less the window's tolerance
+
+
+def test_it_needs_less_support_and_nothing_is_worse(runs):
+    chosen, default, flat = runs
+    pc, pd, pf = part_metrics(chosen), part_metrics(default), part_metrics(flat)
+    assert pc.unsliced_area_mm2 == 0 and pd.unsliced_area_mm2 == 0
+    # the default plan is flat slicing here (a round part: its layers stay parallel to the plate)
+    assert pd.support_area_mm2 == pytest.approx(pf.support_area_mm2, rel=1e-6)
+    # about 0.80x analytically (module notes); measured 11.95 % against 16.27 %
+    assert pc.support_area_mm2 <= 0.85 * pd.support_area_mm2, (pc.support_area_fraction, pd.support_area_fraction)
+    assert pc.cusp_mean <= pd.cusp_mean
+
+
+def test_a_part_whose_foot_has_nothing_to_save_is_sliced_once(monkeypatch):
+    """No plan is tried where no foot faces down near the plate (a column on its full base)."""
+
+    def fail(*a, **k):
+        raise AssertionError("plans tried")
+
+    monkeypatch.setattr(nuslice.slicing.engine, "best_result", fail)
+    r = nuslice.slice_mesh(P.cylinder(), layer_height=H, min_thickness=A, max_thickness=B)
+    check_result(r, A, B, H, require_all_sliced=True)
+
+
+@pytest.mark.parametrize(
+    "a, b, wins",
+    [
+        ((90.0, 0.5, 1, 0.0), (100.0, 0.5, 1, 0.0), True),
+        ((99.0, 0.5, 1, 0.0), (100.0, 0.5, 1, 0.0), False),  # saves less than MIN_GAIN
+        ((50.0, 0.51, 1, 0.0), (100.0, 0.5, 1, 0.0), False),  # a higher staircase
+        ((50.0, 0.4, 2, 0.0), (100.0, 0.5, 1, 0.0), False),  # one more merge outside the window
+        ((50.0, 0.4, 0, 1.0), (100.0, 0.5, 1, 0.0), False),  # something unsliced
+        ((0.0, 0.4, 0, 0.0), (0.0, 0.5, 0, 0.0), False),  # nothing to save
+    ],
+)
+def test_a_plan_wins_only_when_nothing_is_worse(a, b, wins):
+    assert plans.beats(a, b) is wins
+
+
+def test_the_other_plate_layers():
+    p = nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=B)
+    assert plans.plate_heights(p) == pytest.approx([0.5 * (H + B - p.window.tol), B - p.window.tol])
+    assert plans.plate_heights(nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=H)) == []
+
+
+class _Tree:
+    def __init__(self, h):
+        self.h, self.params, self.progress, self.drafts, self.claimed = h, None, "caller", {}, {}
+
+
+def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
+    monkeypatch.setattr(plans, "plate_heights", lambda params: [2.5, 3.0])
+    monkeypatch.setattr(plans, "overhanging", lambda tree: 10.0 if tree.h is None else 5.0)
+    verdicts = {None: (100.0, 0.5, 0, 0.0), 2.5: (80.0, 0.6, 0, 0.0), 3.0: (70.0, 0.5, 0, 0.0)}
+    built = []
+
+    def build(h, watch):
+        t = _Tree(h)
+        built.append(h)
+        cb = watch(t)
+        if h == 2.5:
+            cb(0.5, 1)  # 5 mm^2 overhanging is under the budget (0.98 x 100 scaled by 10 / 100): it goes on
+        return t
+
+    first = _Tree(None)
+    out = plans.best_result(first, build, lambda t: t, lambda t: verdicts[t.h])
+    assert built == [2.5, 3.0] and out.h == 3.0 and out.progress == "caller"
+
+    monkeypatch.setattr(plans, "overhanging", lambda tree: 1e9)  # every other plan loses while it grows
+
+    def build_lost(h, watch):
+        watch(_Tree(h))(0.5, 1)
+        raise AssertionError("not abandoned")
+
+    assert plans.best_result(first, build_lost, lambda t: t, lambda t: verdicts[t.h]) is first

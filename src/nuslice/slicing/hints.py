@@ -6,7 +6,8 @@ unchanged):
 
 * a root front's first layer over a foot whose faces near the plate face down
   (the end caps of leaning legs cut by the plate): parallel to the plate,
-  ``layer_height`` thick, so those faces rest on the plate as in flat slicing;
+  ``layer_height`` thick (``tree.plate_height``: a thicker one in the other plans of
+  :mod:`nuslice.slicing.plans`), so those faces rest on the plate as in flat slicing;
 * a flat underside within the window above a front's top (a deck, the ledge of a
   trunk): the next layer ends on it, so the face lies in a layer plane and has no
   staircase, as the adaptive strategy does with flat faces.

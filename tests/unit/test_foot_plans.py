@@ -111,8 +111,10 @@ def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
         return t
 
     first = _Tree(None)
-    out = plans.best_result(first, build, lambda t: t, lambda t: verdicts[t.h])
-    assert built == [2.5, 3.0] and out.h == 3.0 and out.progress == "caller"
+    seen = []
+    out = plans.best_result(first, build, lambda t: t, lambda t: verdicts[t.h], lambda f, c: seen.append(f))
+    assert built == [2.5, 3.0] and out.h == 3.0 and out.progress is None
+    assert seen == [pytest.approx((1 + 0.5) / 3), 1.0]  # plan 1 of 3 half done, then the end
 
     monkeypatch.setattr(plans, "overhanging", lambda tree: 1e9)  # every other plan loses while it grows
 
@@ -121,3 +123,19 @@ def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
         raise AssertionError("not abandoned")
 
     assert plans.best_result(first, build_lost, lambda t: t, lambda t: verdicts[t.h]) is first
+
+
+def test_the_progress_runs_once_over_all_plans(monkeypatch):
+    """The bar does not reach 1.0 before the last plan: the default plan reports a third of its way
+    once its foot shows plans will follow, each other plan the next third, then 1.0."""
+    from nuslice.slicing import engine
+
+    monkeypatch.setattr(engine, "REPORT_EVERY", 0.0)  # every report, not one in REPORT_EVERY seconds
+    seen = []
+    r = nuslice.slice_mesh(P.flared_foot(), layer_height=H, min_thickness=A, max_thickness=B, progress=lambda f, c: seen.append(f))
+    assert r.layers[0].step == "plate" and len(seen) > 10
+    assert seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen)
+    assert seen.count(1.0) == 1  # the end, once
+    early = next(i for i, f in enumerate(seen) if f > 0.0)
+    assert all(b >= a - 1e-12 for a, b in zip(seen[early:], seen[early + 1 :])), "the fraction went back"
+    assert any(1 / 3 + 1e-6 < f < 1.0 for f in seen)  # another plan reported its share

@@ -49,7 +49,7 @@ from .lookahead import first_layer
 from .marks import FaceMarks
 from .merge import resolve_waiting, try_merge
 from .params import SliceParams, make_params
-from .plans import best_result
+from .plans import best_result, first_progress
 from .step import Candidate, GaussFitStepper, StepContext, Stepper
 
 __all__ = ["slice_prepared", "Candidate", "GaussFitStepper", "SliceParams", "StepContext", "Stepper", "make_params", "FRONTS", "UNREACHED"]
@@ -483,7 +483,7 @@ def slice_prepared(
 
     def build(plate_height: float | None = None, watch=None) -> Tree:
         tree = Tree(mesh, params, progress, branch=fronts == "branch")
-        tree.unreached_mode, tree.stepper = unreached, stepper
+        tree.unreached_mode, tree.stepper, tree.progress = unreached, stepper, first_progress(tree, progress, judge)
         if plate_height is not None:  # an other plan's plate layer, its growth watched (slicing.plans)
             tree.plate_height, tree.progress = plate_height, watch(tree)
         grow(tree, stepper)
@@ -494,5 +494,5 @@ def slice_prepared(
     done = lambda tree: finish(tree, input_info=input_info, strategy=strategy, order=order, elapsed=time.perf_counter() - t0)
     tree = build()
     if tree.foot_tried and judge is not None:  # a foot had something to save: other plans sliced, the best kept
-        return best_result(tree, build, done, judge)
+        return best_result(tree, build, done, judge, progress)
     return done(tree)

@@ -33,7 +33,7 @@ import numpy as np
 from ..defaults import SUPPORT_ANGLE_DEG
 from ..tolerances import CAP_RTOL
 
-__all__ = ["beats", "best_result", "plate_heights", "MIN_GAIN"]
+__all__ = ["beats", "best_result", "first_progress", "plate_heights", "MIN_GAIN"]
 
 #: An other plan wins only when it saves at least this fraction of the best one's support.
 MIN_GAIN = 0.02
@@ -71,38 +71,56 @@ def overhanging(tree) -> float:
     return total
 
 
-def _watch(limit: float) -> Callable:
-    """For a plan's tree: a progress callback that stops its growth once it leaves ``limit`` mm^2 overhanging."""
+def first_progress(tree, progress: Callable | None, judge: Callable | None) -> Callable | None:
+    """The default plan's progress callback: the caller's ``progress(fraction, count)``, its
+    fraction divided by the number of plans once ``tree`` knows that the others follow (a foot
+    had something to save: set at its first layer), so that the bar runs once over all plans."""
+    if progress is None or judge is None:
+        return progress
+    n = 1 + len(plate_heights(tree.params))
+    return lambda fraction, count: progress(fraction / n if tree.foot_tried else fraction, count)
+
+
+def _watch(limit: float, progress: Callable | None, i: int, n: int) -> Callable:
+    """For plan ``i`` of ``n``: a progress callback that stops its growth once it leaves ``limit``
+    mm^2 overhanging, and reports ``(i + fraction) / n`` to the caller's ``progress``."""
 
     def watch(tree) -> Callable[[float, int], None]:
         def check(fraction: float, count: int) -> None:
             if overhanging(tree) >= limit:
                 raise _OverBudget
+            if progress is not None:
+                progress((i + fraction) / n, count)
 
         return check
 
     return watch
 
 
-def best_result(first, build: Callable, finish: Callable, judge: Callable):
+def best_result(first, build: Callable, finish: Callable, judge: Callable, progress: Callable | None = None):
     """The result of the best plan: ``first`` (the default plan's grown tree) or another one.
 
     ``build(plate_height, watch)`` grows a new tree whose plate layers are
     ``plate_height`` thick, ``watch(tree)`` giving its progress callback;
     ``finish(tree)`` makes its result; ``judge(result)`` its :data:`Verdict`.
+    ``progress(fraction, count)``, the caller's: plan ``i`` of ``n`` runs from
+    ``i / n`` to ``(i + 1) / n`` (an abandoned one jumps to its end), and 1.0 ends it.
     """
     best = finish(first)
     verdict = judge(best)
     # the tree's own count is below the metrics' (a face's layer differs, the plate's slab): scaled by the first plan's
     ratio = overhanging(first) / verdict[0] if verdict[0] > 0 else 1.0
-    for h in plate_heights(first.params):
+    heights = plate_heights(first.params)
+    for i, h in enumerate(heights, start=1):
         try:
-            tree = build(h, _watch(ratio * (1 - MIN_GAIN) * verdict[0]))
+            tree = build(h, _watch(ratio * (1 - MIN_GAIN) * verdict[0], progress, i, 1 + len(heights)))
         except _OverBudget:
             continue
-        tree.progress = first.progress  # the caller's callback again (finish reports the end)
+        tree.progress = None  # (finish would report this plan's end as the whole run's)
         result = finish(tree)
         v = judge(result)
         if beats(v, verdict):
             best, verdict = result, v
+    if progress is not None:
+        progress(1.0, len(getattr(best, "layers", ())))
     return best

@@ -137,5 +137,5 @@ def test_the_progress_runs_once_over_all_plans(monkeypatch):
     assert seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen)
     assert seen.count(1.0) == 1  # the end, once
     early = next(i for i, f in enumerate(seen) if f > 0.0)
-    assert all(b >= a - 1e-12 for a, b in zip(seen[early:], seen[early + 1 :])), "the fraction went back"
+    assert all(b >= a - 1e-12 for a, b in zip(seen[early:-1], seen[early + 1 :], strict=True)), "the fraction went back"
     assert any(1 / 3 + 1e-6 < f < 1.0 for f in seen)  # another plan reported its share

@@ -4,7 +4,8 @@ Each part is sliced by ``python -m nuslice slice PART -o FILE -H 2 -A 1 -B 3 -q`
 branch-wise default of ``gauss-fit``; ``--fronts single`` for the ``*_single`` parts)
 with ``PYTHONPATH`` set to each tree's ``src``; the two files must be byte-identical
 once the ``time_s`` value is blanked. The reference files are kept in ``--work`` and
-reused while the reference tree does not change (``--fresh`` slices them again).
+reused while the reference tree's sources are the same (a digest of its ``.py`` files is
+kept beside them; ``--fresh`` slices them again in any case).
 
 Usage::
 
@@ -17,6 +18,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import re
 import subprocess
@@ -49,6 +51,14 @@ def run(src: Path, part: str, out: Path) -> float:
     return time.perf_counter() - t
 
 
+def tree_digest(src: Path) -> str:
+    """A digest of every ``.py`` file of a source tree (paths and contents)."""
+    h = hashlib.sha256()
+    for p in sorted(Path(src).rglob("*.py")):
+        h.update(str(p.relative_to(src)).encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--ref", required=True, type=Path, help="the reference tree's src folder")
@@ -58,10 +68,14 @@ def main(argv=None) -> int:
     ap.add_argument("--fresh", action="store_true", help="slice the reference files again")
     args = ap.parse_args(argv)
     args.work.mkdir(parents=True, exist_ok=True)
+    digest = tree_digest(args.ref)
     bad = 0
     for part in args.parts.split(","):
         ref, new = args.work / f"{part}.ref.json", args.work / f"{part}.new.json"
-        tr = run(args.ref, part, ref) if args.fresh or not ref.exists() else float("nan")
+        stamp = args.work / f"{part}.ref.digest"
+        fresh = args.fresh or not ref.exists() or not stamp.exists() or stamp.read_text() != digest
+        tr = run(args.ref, part, ref) if fresh else float("nan")
+        stamp.write_text(digest)
         tn = run(args.new, part, new)
         a, b = (_TIME.sub(b'"time_s": 0', p.read_bytes()) for p in (ref, new))
         same = a == b

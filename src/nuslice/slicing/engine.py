@@ -108,10 +108,12 @@ class Tree:
         # touches the plate at a point). The build plate supports everything within reach
         # of it: the first layer's seeds are all faces that come within max_thickness of
         # the base plane (a foot that starts a hair above the plate is deposited on it).
-        sec0, hole0, region0 = orient_regions(section(mesh, self.base, bias=-self.eps))
+        # (both from the spatial index's candidates: the same faces as over the whole mesh)
+        sec0, hole0, region0 = orient_regions(section(mesh, self.base, faces=mesh.face_index.near_plane(self.base, bias=-self.eps), bias=-self.eps))
+        cand = np.sort(mesh.face_index.band(self.base, -self.eps, params.max_thickness + self.eps))
         dv = mesh.vertices @ self.base.normal - float(self.base.origin @ self.base.normal)
-        d0, d1, d2 = (dv.take(mesh.faces[:, k]) for k in range(3))  # each face's corner heights, elementwise max / min
-        near = np.flatnonzero((np.maximum(np.maximum(d0, d1), d2) >= -self.eps) & (np.minimum(np.minimum(d0, d1), d2) <= params.max_thickness + self.eps))
+        d0, d1, d2 = (dv.take(mesh.faces[cand, k]) for k in range(3))  # each face's corner heights, elementwise max / min
+        near = cand[(np.maximum(np.maximum(d0, d1), d2) >= -self.eps) & (np.minimum(np.minimum(d0, d1), d2) <= params.max_thickness + self.eps)]
         seeds = np.union1d(near, sec0.faces[sec0.faces >= 0])
         top = make_top(sec0, hole0, region0, self.base, seeds, None, params.sampling_distance)
         groups = split_groups(mesh, top, SPLIT_REACH * params.max_thickness, self.eps) if branch else []

@@ -1,6 +1,6 @@
 """Large elementwise work split over two threads (numpy releases the GIL in large array operations).
 
-Two helpers, used by the mesh preparation, the mesh caches and the part frame on
+Three helpers, used by the mesh preparation, the mesh caches and the part frame on
 large meshes:
 
 * :func:`for_chunks` runs ``fn(start, stop)`` over the chunks of a range of rows,
@@ -17,10 +17,10 @@ for a row does not depend on which other rows are computed with it is split
 caller combines in chunk order), so the split changes when a row is computed,
 never how.
 
-Both are off (everything on the calling thread) for fewer than
+The first two are off (everything on the calling thread) for fewer than
 :data:`MIN_ROWS` rows, on a machine with one usable core, inside a worker or
 background thread (no nested splits: a worker never waits for another), and with
-``NUSLICE_WORKERS=1`` in the environment. A split while a :class:`Background`
+``NUSLICE_WORKERS=1`` in the environment (which turns :func:`prefetch` off too). A split while a :class:`Background`
 job runs shares the two cores with it (the operating system interleaves them; no
 work is lost, and the split's second half goes on alone once the job is done).
 """
@@ -35,6 +35,8 @@ import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
+
+import numpy as np
 
 __all__ = ["MIN_ROWS", "Background", "for_chunks", "prefetch", "workers"]
 
@@ -101,13 +103,20 @@ def for_chunks(fn: Callable[[int, int], T], n: int, chunk: int) -> list[T]:
     Notes
     -----
     When a chunk raises, the other thread's chunks are waited for and the first
-    error (in chunk order) is raised.
+    error (in chunk order) is raised. The worker's chunks run under the calling
+    thread's numpy error state (``np.errstate`` is per thread).
     """
     starts: Sequence[int] = range(0, n, chunk)
     if len(starts) < 2 or not _split(n):
         return [fn(s, min(n, s + chunk)) for s in starts]
     half = (len(starts) + 1) // 2
-    future = _executor().submit(lambda: [fn(s, min(n, s + chunk)) for s in starts[half:]])
+    err = np.geterr()  # numpy's error state is the calling thread's: the worker takes it over
+
+    def second() -> list[T]:
+        with np.errstate(**err):
+            return [fn(s, min(n, s + chunk)) for s in starts[half:]]
+
+    future = _executor().submit(second)
     try:
         first = [fn(s, min(n, s + chunk)) for s in starts[:half]]
     except BaseException:
@@ -126,6 +135,7 @@ class Background:
 
     def __init__(self, fn: Callable[[], object], rows: int, *, name: str = "nuslice-background") -> None:
         self._fn, self._value, self._error, self._thread = fn, None, None, None
+        self._err = np.geterr()  # (the job runs under the calling thread's numpy error state)
         if _split(rows):
             self._thread = threading.Thread(target=self._run_marked, name=name, daemon=True)
             self._thread.start()
@@ -140,7 +150,8 @@ class Background:
 
     def _run_marked(self) -> None:
         _local.worker = True
-        self._run()
+        with np.errstate(**self._err):
+            self._run()
 
     def result(self):
         """The job's value (waits for it); re-raises its error."""

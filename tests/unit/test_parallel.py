@@ -124,3 +124,16 @@ def test_kernels_bitwise_the_same_on_one_and_two_threads(monkeypatch):
     # and the grouping is right: each row's first equal row
     first = one["groups"]
     assert (rows[first] == rows).all() and (first <= np.arange(len(rows))).all()
+
+
+def test_the_worker_takes_the_callers_numpy_error_state(two_workers):
+    import warnings
+
+    n = 2 * parallel.MIN_ROWS
+    x = np.full(n, np.nan)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning from any chunk would raise
+        states = parallel.for_chunks(lambda s, e: (np.geterr()["invalid"], np.rint(x[s:e]).astype(np.int64)[0]), n, 1 << 16)
+    assert {st for st, _ in states} == {"ignore"}
+    with np.errstate(all="ignore"):
+        assert parallel.Background(lambda: np.geterr()["invalid"], parallel.MIN_ROWS).result() == "ignore"

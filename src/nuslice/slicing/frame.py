@@ -86,7 +86,7 @@ def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
         g = math.ldexp(1.0, math.frexp(m * len(r))[1] - 52)
         if hi is not None:  # |r| < 2**50 g: adding and taking away 1.5 * 2**52 g rounds to a multiple of g, ties to even
             big = 1.5 * math.ldexp(g, 52)  # (the same multiples as np.round(r / g) * g, in two passes over r)
-            # every partial sum of the multiples is exact (module docstring), so the chunks' sums add up exactly
+            # every partial sum of the multiples is exact (the docstring above), so the chunks' sums add up exactly
             parts.extend(for_chunks(lambda s, e, r=r, hi=hi, big=big: _grid_part(r[s:e], hi[s:e], big), len(r), _SUM_CHUNK))
         else:
             hi = np.round(r / g) * g

@@ -278,3 +278,20 @@ def test_shuffled_faces_give_the_same_layers_file(work):
         for lp in x["loops"]:
             p = np.asarray(lp["points"])
             assert np.linalg.norm(np.roll(p, -1, 0) - p, axis=1).min() > 0
+
+
+def test_a_large_mesh_with_a_nan_is_one_line_and_no_warning(work):
+    """Above ``nuslice.parallel.MIN_ROWS`` corners the merge runs on two threads (the NaN here in the
+    worker's half): the NaN is reported once, as an error, with nothing else on stderr."""
+    import struct
+
+    import numpy as np
+
+    tri = (trimesh.creation.icosphere(subdivisions=6).triangles * 20).astype(np.float32)  # 81,920 faces
+    tri[len(tri) - 5, 1, 2] = np.nan  # in the worker's half of the corners
+    rec = np.zeros(len(tri), dtype=[("n", "<f4", (3,)), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    rec["v"] = tri
+    (work / "nan.stl").write_bytes(b"\0" * 80 + struct.pack("<I", len(tri)) + rec.tobytes())
+    r = nuslice("slice", "nan.stl", "-o", "nan.json", "-H", "2", "-A", "1", "-B", "3", cwd=work)
+    assert r.returncode == 2 and "NaN" in one_line(r) and not (work / "nan.json").exists()
+    assert len(r.stderr.decode().strip().splitlines()) == 1, r.stderr.decode()

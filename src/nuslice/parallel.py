@@ -50,6 +50,16 @@ _local = threading.local()
 _pool: ThreadPoolExecutor | None = None
 
 
+def _after_fork_in_child() -> None:
+    """A forked child (``sweep``'s worker processes) has no worker thread: it starts its own pool when it needs one."""
+    global _pool, _lock, _local
+    _pool, _lock, _local = None, threading.Lock(), threading.local()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
 def workers() -> int:
     """Threads a job may use: 2 on a machine with two or more usable cores, else 1.
 

@@ -137,3 +137,20 @@ def test_the_worker_takes_the_callers_numpy_error_state(two_workers):
     assert {st for st, _ in states} == {"ignore"}
     with np.errstate(all="ignore"):
         assert parallel.Background(lambda: np.geterr()["invalid"], parallel.MIN_ROWS).result() == "ignore"
+
+
+def _split_in_child(n):
+    return len(parallel.for_chunks(lambda s, e: s, n, 1 << 16))
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_a_forked_worker_process_does_not_wait_for_the_parents_thread(two_workers):
+    """``sweep``'s worker processes are forked after the parent split some work: the child has no
+    worker thread, so it must start its own pool (it hung for ever on the inherited one)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    n = 2 * parallel.MIN_ROWS
+    parallel.for_chunks(lambda s, e: s, n, 1 << 16)  # the parent's pool and its thread exist now
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as ex:
+        assert list(ex.map(_split_in_child, [n, n], timeout=60)) == [len(range(0, n, 1 << 16))] * 2

@@ -10,18 +10,16 @@ direction its layer's plane could have turned to.
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import pytest
 
 import nuslice
 from invariants import check_result
+from nuslice.metrics import bound as ws
 from nuslice.metrics import facet_metrics, part_metrics
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import where_support as ws  # noqa: E402
 
 A, H, B = 1.0, 2.0, 3.0
 DATA = Path(os.environ["NUSLICE_DATA"]) if os.environ.get("NUSLICE_DATA") else ROOT.parent / "shared" / "data"

@@ -1,4 +1,4 @@
-"""The turn-rate bound of ``benchmarks/where_support.py`` (issue 8: why some support remains).
+"""The turn-rate bound (``nuslice.metrics.bound``, printed by ``benchmarks/where_support.py``) (issue 8: why some support remains).
 
 A layer's plane turns from its parent's by at most ``atan((B - A) / w)`` (``w`` the
 narrowest width of its loops), so a facet whose layer cannot have reached a direction
@@ -11,8 +11,6 @@ turned to, or grown sideways under).
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 
 import manifold3d
 import numpy as np
@@ -22,10 +20,8 @@ import trimesh
 import nuslice
 from fixtures import parts as P
 from invariants import check_result
+from nuslice.metrics import bound as ws
 from nuslice.metrics import facet_metrics, part_metrics
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-import where_support as ws  # noqa: E402
 
 A, H, B = 1.0, 2.0, 3.0
 _cache: dict = {}

@@ -10,7 +10,8 @@ One module per job: :mod:`~nuslice.metrics.kernels` (overhang, cusp height, weig
 percentile), :mod:`~nuslice.metrics.layers` (per layer), :mod:`~nuslice.metrics.facets`
 (per facet, with the definitions: slab of a layer, local thickness, overhang, cusp
 height), :mod:`~nuslice.metrics.part` (per part), :mod:`~nuslice.metrics.study`
-(``compare`` and ``sweep``) and :mod:`~nuslice.metrics.plots` (the sweep figure).
+(``compare`` and ``sweep``), :mod:`~nuslice.metrics.plots` (the sweep figure) and
+:mod:`~nuslice.metrics.bound` (the turn-rate bound: the support no plane sequence could avoid).
 """
 
 from ..io.parts import load_part, mesh_for_layers

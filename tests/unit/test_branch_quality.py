@@ -18,7 +18,7 @@ from fixtures import parts as P
 from invariants import check_result
 from nuslice import examples
 from nuslice.metrics import facet_metrics, part_metrics
-from nuslice.slicing.merge import _facing
+from nuslice.slicing.merge_plan import _facing
 
 A, H, B = 1.0, 2.0, 3.0
 _cache: dict = {}

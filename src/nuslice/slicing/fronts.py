@@ -34,7 +34,7 @@ __all__ = ["Draft", "FrontRun", "Top", "build_order", "make_top", "next_front", 
 ORDERS = ("height", "branch")
 
 #: Tops a front keeps: the current one and the few the closing re-plan (four layers
-#: back) and the merge steering (twelve, ``merge.STEER_BACK``) may go back to. Older tops (their loop samples) are
+#: back) and the merge steering (twelve, ``steer.STEER_BACK``) may go back to. Older tops (their loop samples) are
 #: dropped, so memory does not grow with the number of layers.
 TOP_HISTORY = 14
 

@@ -1,0 +1,156 @@
+"""Merge steering: the arriving fronts step again, towards a merge direction, when no merge plane fits.
+
+Each front goes back up to a few layers (:data:`STEER_BACK`) and is stepped again
+with the merge direction proposed, so that its last planes turn towards it; the
+merge is planned again on the new tops (:func:`steer`, used by
+:mod:`nuslice.slicing.merge`). Every trial is undone from the face marks' log;
+the best plan's state is restored at the end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry.scratch import unique_ids
+from .fronts import FrontRun, height_key
+from .merge_plan import FACING_COS, _directions, own_faces, plan_merge
+
+__all__ = ["steer", "STEER_BACK"]
+
+#: Layers the arriving fronts go back when no merge plane fits the window (each tried in turn).
+STEER_BACK = (3, 6, 12)
+
+
+def _snapshot(tree, group: list[FrontRun], mark: int) -> tuple:
+    """The group's fronts, the drafts and the face marks' writes since ``mark`` (the trial's start)."""
+    fronts = {g.id: (list(g.drafts), list(g.tops), g.status, set(g.partners), g.steer) for g in group}
+    return fronts, dict(tree.drafts), tree.marks.since(mark)
+
+
+def _restore(tree, group: list[FrontRun], snap: tuple, mark: int) -> None:
+    """Back to ``snap`` (taken after ``mark``): undo the face marks to ``mark``, then redo the snapshot's writes."""
+    fronts, drafts, writes = snap
+    for g in group:
+        g.drafts[:], g.tops[:], g.status, g.partners, g.steer = fronts[g.id][0], fronts[g.id][1], fronts[g.id][2], set(fronts[g.id][3]), fronts[g.id][4]
+    tree.drafts.clear()
+    tree.drafts.update(drafts)
+    tree.marks.undo(mark)
+    tree.marks.redo(writes)
+
+
+def _back(tree, front: FrontRun, k: int) -> None:
+    """Take ``front``'s last ``k`` ordinary layers away, and the faces only they reached."""
+    k = min(k, len(front.drafts), len(front.tops) - 1)
+    for _ in range(k):
+        if tree.drafts[front.drafts[-1]].kind != "layer":
+            break
+        d = tree.pop(front)
+        mine = tree.claimed.get(d.uid)  # the faces it was the first to reach (some may have been undone)
+        gone = unique_ids(np.concatenate(mine)) if mine else np.zeros(0, np.int64)
+        gone = gone[tree.owner_layer[gone] == d.uid]
+        tree.marks.set("owner", gone, -1)
+        tree.marks.set("owner_layer", gone, -1)
+        tree.marks.set("covered", gone, False)
+
+
+def _regrow(tree, group: list[FrontRun], direction, budget: int) -> bool:
+    """Step the fronts of ``group`` (the lowest first), proposing a direction, until each waits or stops.
+
+    ``direction`` is one (3,) vector for all of them or a dict front id -> (3,) vector.
+    True when every front waits or stopped within ``budget`` steps (a larger budget would do the same).
+    """
+    ids = {g.id for g in group}
+    for g in group:
+        g.status = "active"
+        g.steer = direction[g.id] if isinstance(direction, dict) else direction
+    n0 = tree.base.normal
+    for _ in range(budget):
+        live = [g for g in group if g.status == "active"]
+        if not live:
+            break
+        g = min(live, key=lambda f: (height_key(float(f.top.plane.origin @ n0), tree.mesh.scale), f.id))
+        added, _ = tree.step(g, tree.stepper)
+        if not added and g.status != "waiting":
+            g.status = "waiting"  # cannot go on: it arrives where it is
+        if g.status == "waiting":
+            g.partners = {p for p in g.partners if p in ids} or (ids - {g.id})
+    ended = not any(g.status == "active" for g in group)
+    for g in group:
+        g.status, g.steer = "waiting", None
+    return ended
+
+
+def _unchanged(tree, group: list[FrontRun], snap: tuple, mark: int) -> bool:
+    """The group's fronts have the layers and the face marks of ``snap`` (taken at ``mark``, nothing written since)."""
+    fronts = snap[0]
+    same = all(g.drafts == fronts[g.id][0] and len(g.tops) == len(fronts[g.id][1])
+               and all(a is b for a, b in zip(g.tops, fronts[g.id][1], strict=True)) for g in group)
+    return same and not any(len(w[1]) for w in tree.marks.since(mark))
+
+
+def _targets(tree, group: list[FrontRun], plan) -> list:
+    """Steering targets, in the order they are tried: per front, or one direction for all.
+
+    Two fronts that come towards each other (their normals face each other as in
+    :func:`_facing`, and each has a positive component towards the other's top:
+    the two sides of an arch's crown) are first steered "straight at the other
+    one", so they meet face to face. Then one direction for all: the fronts' mean
+    normal (a compromise that turns each front by about as much), the best plan's
+    normal (often one front's own normal: every other front must turn all the
+    way to it), the base normal; each only if it is less than 90 degrees from
+    every front's normal (a front never turns back on itself).
+    """
+    out: list = []
+    if len(group) == 2:
+        a, b = group[0].top.plane, group[1].top.plane
+        ab = b.origin - a.origin
+        dist = float(np.linalg.norm(ab))
+        facing = float(-a.normal @ b.normal) > FACING_COS
+        if dist > 0 and facing and float(a.normal @ ab) > 0 and float(b.normal @ -ab) > 0:
+            out.append({group[0].id: ab / dist, group[1].id: -ab / dist})
+    common: list[np.ndarray] = []
+    normals = np.array([g.top.plane.normal for g in group])
+    for d in (_directions(tree, [g.top for g in group])[0], plan[2].normal, tree.base.normal):
+        if all(float(d @ e) < 1 - 1e-6 for e in common) and float((normals @ d).min()) > FACING_COS:
+            common.append(np.asarray(d, float))
+    return out + common
+
+
+def steer(tree, group: list[FrontRun], plan, own: np.ndarray | None = None):
+    """Step the arriving fronts again, towards a merge direction, and re-plan (best plan kept).
+
+    For each target of :func:`_targets` in turn and ``k`` in :data:`STEER_BACK`,
+    every front of the group goes back ``k`` layers and is stepped again with its
+    target proposed first (the usual corrections keep each layer in the window,
+    so the planes turn as fast as the window allows). The first plan inside the
+    window is taken; if none is, the plan with the smallest worst violation.
+    """
+    if plan is None:
+        return None
+    mark = tree.marks.begin()
+    start = _snapshot(tree, group, mark)
+    best, best_snap = plan, None
+    tried: dict = {}  # (target, layers per front after going back) -> (budget, ended before it)
+    for i, d in enumerate(_targets(tree, group, plan)):
+        for k in STEER_BACK:
+            _restore(tree, group, start, mark)
+            for g in group:
+                _back(tree, g, k)
+            # a deeper ``k`` that took away no more layers (a front shorter than ``k``) repeats a trial
+            # (and so does a larger budget when the earlier re-growth ended before its budget did)
+            key, budget = (i, tuple(len(g.drafts) for g in group)), 4 * (k + 2) * len(group)
+            if key in tried and (tried[key][1] or tried[key][0] >= budget):
+                continue
+            tried[key] = (budget, _regrow(tree, group, d, budget=budget))
+            if _unchanged(tree, group, start, mark):
+                continue  # the fronts are where they arrived: the plan is ``plan``, which cannot win
+            res = plan_merge(tree, [g.top for g in group], own_faces(tree, group))
+            if res is not None and res[0] < best[0] - tree.win.tol:
+                best, best_snap = res, _snapshot(tree, group, mark)
+                if res[0] <= tree.win.tol:
+                    break
+        if best[0] <= tree.win.tol:
+            break
+    _restore(tree, group, best_snap if best_snap is not None else start, mark)
+    tree.marks.end()
+    return best

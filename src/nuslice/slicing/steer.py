@@ -15,7 +15,7 @@ from ..geometry.scratch import unique_ids
 from .fronts import FrontRun, height_key
 from .merge_plan import FACING_COS, _directions, own_faces, plan_merge
 
-__all__ = ["steer", "STEER_BACK"]
+__all__ = ["back_order", "steer", "STEER_BACK"]
 
 #: Layers the arriving fronts go back when no merge plane fits the window (each tried in turn).
 STEER_BACK = (3, 6, 12)
@@ -116,10 +116,47 @@ def _targets(tree, group: list[FrontRun], plan) -> list:
     return out + common
 
 
+def turn_layers(tree, front: FrontRun, direction: np.ndarray) -> float:
+    """About how many layers ``front`` needs to turn its top's normal to ``direction``.
+
+    A layer tilted by ``a`` from the plane under it, over a loop of radius ``R``
+    (the farthest loop point from the loops' centroid), varies in thickness by
+    about ``2 R tan(a)``: within the window's width ``w`` a front turns by at most
+    ``atan(w / 2R)`` a layer. 0 when it has no loop points or the window no width.
+    """
+    p = tree.params
+    w = p.max_thickness - p.min_thickness
+    pts = front.top.sec.points
+    if w <= 0 or len(pts) == 0:
+        return 0.0
+    r = float(np.linalg.norm(pts - pts.mean(axis=0), axis=1).max())
+    angle = float(np.arccos(np.clip(front.top.plane.normal @ direction, -1.0, 1.0)))
+    return angle / np.arctan(w / (2 * r)) if r > 0 else 0.0
+
+
+def back_order(tree, group: list[FrontRun], direction) -> tuple[int, ...]:
+    """:data:`STEER_BACK` with the depth the turn likely needs first (the others after it, in order).
+
+    The first depth is the smallest ``k`` of :data:`STEER_BACK` at least as large
+    as the most layers a front of ``group`` needs to turn to its target
+    (:func:`turn_layers`; ``direction`` as for :func:`_regrow`); the deepest one when
+    none is. A front that has no layer to go back cannot turn and is not counted.
+    """
+    need = 0.0
+    for g in group:
+        if min(len(g.drafts), len(g.tops) - 1) < 1:
+            continue
+        d = direction[g.id] if isinstance(direction, dict) else direction
+        need = max(need, turn_layers(tree, g, np.asarray(d, float)))
+    first = next((k for k in STEER_BACK if k >= need), STEER_BACK[-1])
+    return (first, *(k for k in STEER_BACK if k != first))
+
+
 def steer(tree, group: list[FrontRun], plan, own: np.ndarray | None = None):
     """Step the arriving fronts again, towards a merge direction, and re-plan (best plan kept).
 
-    For each target of :func:`_targets` in turn and ``k`` in :data:`STEER_BACK`,
+    For each target of :func:`_targets` in turn and ``k`` in :data:`STEER_BACK`
+    (the depth the turn likely needs first, :func:`back_order`),
     every front of the group goes back ``k`` layers and is stepped again with its
     target proposed first (the usual corrections keep each layer in the window,
     so the planes turn as fast as the window allows). The first plan inside the
@@ -132,7 +169,7 @@ def steer(tree, group: list[FrontRun], plan, own: np.ndarray | None = None):
     best, best_snap = plan, None
     tried: dict = {}  # (target, layers per front after going back) -> (budget, ended before it)
     for i, d in enumerate(_targets(tree, group, plan)):
-        for k in STEER_BACK:
+        for k in back_order(tree, group, d):
             _restore(tree, group, start, mark)
             for g in group:
                 _back(tree, g, k)

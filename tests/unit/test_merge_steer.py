@@ -32,7 +32,7 @@ def _run(tm, monkeypatch, *, skip: bool) -> tuple[str, dict]:
     def counted_regrow(*a, **k):
         calls["regrow"] += 1
         ended = regrow(*a, **k)
-        return ended if skip else False  # False: a larger budget might go further, so no trial is a repeat
+        return ended if skip else (False, *ended[1:])  # not ended: a larger budget might go further, so no trial is a repeat
 
     def counted_plan(*a, **k):
         calls["plan"] += 1
@@ -143,12 +143,13 @@ def test_turn_layers_is_the_tilt_the_window_allows():
 def test_back_order_tries_the_needed_depth_first():
     import numpy as np
 
-    # the collector's inlets: 30 degrees to turn over loops of radius 18 mm, about 10 layers
+    # the collector's inlets: 30 degrees to turn over loops of radius 18 mm, at most about 10 layers: 6 first
     th = np.radians(30.0)
     d = np.array([np.sin(th), 0, np.cos(th)])
-    assert S.back_order(_tree(), [_front([0, 0, 1], 18.4, 20), _front(d, 26.0, 20)], d) == (12, 3, 6)
+    assert S.back_order(_tree(), [_front([0, 0, 1], 18.4, 20), _front(d, 26.0, 20)], d) == (6, 12, 3)
     assert S.back_order(_tree(), [_front([0, 0, 1], 2.5, 20)], d) == (3, 6, 12)  # a thin branch turns fast
-    assert S.back_order(_tree(), [_front([0, 0, 1], 8.0, 20)], d) == (6, 3, 12)  # about 4 layers
+    assert S.back_order(_tree(), [_front([0, 0, 1], 8.0, 20)], d) == (3, 6, 12)  # at most about 4 layers
+    assert S.back_order(_tree(), [_front([0, 0, 1], 12.0, 20)], d) == (6, 12, 3)  # at most about 6 layers
     assert S.back_order(_tree(), [_front([0, 0, 1], 80.0, 20)], d) == (12, 3, 6)  # more than any depth: the deepest
     # a front with no layer to go back (a merged front's first layer) cannot turn: not counted
     assert S.back_order(_tree(), [_front([0, 0, 1], 80.0, 1), _front([0, 0, 1], 2.5, 20)], d) == (3, 6, 12)

@@ -17,6 +17,10 @@ from .merge_plan import FACING_COS, _directions, own_faces, plan_merge
 
 __all__ = ["back_order", "steer", "STEER_BACK"]
 
+#: A steered front stops this many layers past the ``k`` it went back (beyond the layer it arrived with).
+STEER_PAST = 2
+#: The share of :func:`turn_layers` a steering depth must reach to be tried first (:func:`back_order`).
+STEER_NEED_SHARE = 0.5
 #: Layers the arriving fronts go back when no merge plane fits the window (each tried in turn).
 STEER_BACK = (3, 6, 12)
 
@@ -53,31 +57,42 @@ def _back(tree, front: FrontRun, k: int) -> None:
         tree.marks.set("covered", gone, False)
 
 
-def _regrow(tree, group: list[FrontRun], direction, budget: int) -> bool:
+def _regrow(tree, group: list[FrontRun], direction, budget: int, arrived: dict | None = None, past: int = 0) -> tuple[bool, int, int]:
     """Step the fronts of ``group`` (the lowest first), proposing a direction, until each waits or stops.
 
     ``direction`` is one (3,) vector for all of them or a dict front id -> (3,) vector.
-    True when every front waits or stopped within ``budget`` steps (a larger budget would do the same).
+    ``arrived`` (front id -> its layers when it arrived at the merge): no front goes
+    on past ``past`` layers more than it had then (one that runs on past the merge
+    alone, while the others wait on it, gives no plan that rests on them all: on the
+    collector subdivided 3x, one inlet went back 6 layers and climbed 72 up the
+    outlet). Returns ``(ended, steps, added)``: whether every front waited or
+    stopped on its own (neither ``budget`` nor ``past`` stopped one), the steps
+    made and the most layers a front added.
     """
     ids = {g.id for g in group}
+    start = {g.id: len(g.drafts) for g in group}
     for g in group:
         g.status = "active"
         g.steer = direction[g.id] if isinstance(direction, dict) else direction
     n0 = tree.base.normal
+    steps, capped = 0, False
     for _ in range(budget):
         live = [g for g in group if g.status == "active"]
         if not live:
             break
         g = min(live, key=lambda f: (height_key(float(f.top.plane.origin @ n0), tree.mesh.scale), f.id))
         added, _ = tree.step(g, tree.stepper)
+        steps += 1
         if not added and g.status != "waiting":
             g.status = "waiting"  # cannot go on: it arrives where it is
+        if g.status == "active" and arrived is not None and len(g.drafts) >= arrived[g.id] + past:
+            g.status, capped = "waiting", True
         if g.status == "waiting":
             g.partners = {p for p in g.partners if p in ids} or (ids - {g.id})
-    ended = not any(g.status == "active" for g in group)
+    ended = not capped and not any(g.status == "active" for g in group)
     for g in group:
         g.status, g.steer = "waiting", None
-    return ended
+    return ended, steps, max(len(g.drafts) - start[g.id] for g in group)
 
 
 def _unchanged(tree, group: list[FrontRun], snap: tuple, mark: int) -> bool:
@@ -135,12 +150,14 @@ def turn_layers(tree, front: FrontRun, direction: np.ndarray) -> float:
 
 
 def back_order(tree, group: list[FrontRun], direction) -> tuple[int, ...]:
-    """:data:`STEER_BACK` with the depth the turn likely needs first (the others after it, in order).
+    """:data:`STEER_BACK` from the shallowest depth that may give the turn the fronts need.
 
-    The first depth is the smallest ``k`` of :data:`STEER_BACK` at least as large
-    as the most layers a front of ``group`` needs to turn to its target
-    (:func:`turn_layers`; ``direction`` as for :func:`_regrow`); the deepest one when
-    none is. A front that has no layer to go back cannot turn and is not counted.
+    The first depth is the smallest ``k`` of :data:`STEER_BACK` with
+    ``k >= need / 2`` (the deepest when none is), ``need`` the most layers a front of
+    ``group`` needs to turn to its target (:func:`turn_layers`, a bound: a loop
+    centred in the window turns in about half as many); then the deeper depths,
+    then the shallower ones. ``direction`` as for :func:`_regrow`. A front that has
+    no layer to go back cannot turn and is not counted.
     """
     need = 0.0
     for g in group:
@@ -148,8 +165,18 @@ def back_order(tree, group: list[FrontRun], direction) -> tuple[int, ...]:
             continue
         d = direction[g.id] if isinstance(direction, dict) else direction
         need = max(need, turn_layers(tree, g, np.asarray(d, float)))
-    first = next((k for k in STEER_BACK if k >= need), STEER_BACK[-1])
-    return (first, *(k for k in STEER_BACK if k != first))
+    first = next((k for k in STEER_BACK if k >= STEER_NEED_SHARE * need), STEER_BACK[-1])
+    return (first, *(k for k in STEER_BACK if k > first), *(k for k in STEER_BACK if k < first))
+
+
+def _repeats(trial: tuple, budget: int, cap: int, after: tuple, arrived: dict) -> bool:
+    """Whether a re-growth with ``budget`` and layer limit ``cap`` past arrival repeats ``trial`` (made from the same layers)."""
+    b, c, ended, steps, added = trial
+    if (b, c) == (budget, cap):
+        return True
+    # it ended on its own: any budget and limit it stayed within give the same re-growth
+    room = min(arrived[f] + cap - n for f, n in zip(arrived, after, strict=True))  # both in the group's order
+    return ended and steps <= budget and added < room
 
 
 def steer(tree, group: list[FrontRun], plan, own: np.ndarray | None = None):
@@ -167,18 +194,20 @@ def steer(tree, group: list[FrontRun], plan, own: np.ndarray | None = None):
     mark = tree.marks.begin()
     start = _snapshot(tree, group, mark)
     best, best_snap = plan, None
-    tried: dict = {}  # (target, layers per front after going back) -> (budget, ended before it)
+    tried: dict = {}  # (target, layers per front after going back) -> the trials made from there
+    arrived = {g.id: len(g.drafts) for g in group}
     for i, d in enumerate(_targets(tree, group, plan)):
         for k in back_order(tree, group, d):
             _restore(tree, group, start, mark)
             for g in group:
                 _back(tree, g, k)
-            # a deeper ``k`` that took away no more layers (a front shorter than ``k``) repeats a trial
-            # (and so does a larger budget when the earlier re-growth ended before its budget did)
+            # a trial from the same layers (a front shorter than ``k``) with the same budget and limits, or one
+            # whose re-growth ended on its own within this budget and limits, repeats: it is skipped
             key, budget = (i, tuple(len(g.drafts) for g in group)), 4 * (k + 2) * len(group)
-            if key in tried and (tried[key][1] or tried[key][0] >= budget):
+            cap = k + STEER_PAST
+            if any(_repeats(t, budget, cap, key[1], arrived) for t in tried.get(key, ())):
                 continue
-            tried[key] = (budget, _regrow(tree, group, d, budget=budget))
+            tried.setdefault(key, []).append((budget, cap, *_regrow(tree, group, d, budget, arrived, cap)))
             if _unchanged(tree, group, start, mark):
                 continue  # the fronts are where they arrived: the plan is ``plan``, which cannot win
             res = plan_merge(tree, [g.top for g in group], own_faces(tree, group))

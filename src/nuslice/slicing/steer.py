@@ -61,8 +61,8 @@ def _regrow(tree, group: list[FrontRun], direction, budget: int, arrived: dict |
     """Step the fronts of ``group`` (the lowest first), proposing a direction, until each waits or stops.
 
     ``direction`` is one (3,) vector for all of them or a dict front id -> (3,) vector.
-    ``arrived`` (front id -> its layers when it arrived at the merge): no front goes
-    on past ``past`` layers more than it had then (one that runs on past the merge
+    ``arrived`` (front id -> its layers when it arrived at the merge): no front that
+    went back goes on past ``past`` layers more than it had then (one that runs on past the merge
     alone, while the others wait on it, gives no plan that rests on them all: on the
     collector subdivided 3x, one inlet went back 6 layers and climbed 72 up the
     outlet). Returns ``(ended, steps, added)``: whether every front waited or
@@ -85,7 +85,7 @@ def _regrow(tree, group: list[FrontRun], direction, budget: int, arrived: dict |
         steps += 1
         if not added and g.status != "waiting":
             g.status = "waiting"  # cannot go on: it arrives where it is
-        if g.status == "active" and arrived is not None and len(g.drafts) >= arrived[g.id] + past:
+        if g.status == "active" and arrived is not None and start[g.id] < arrived[g.id] <= len(g.drafts) - past:
             g.status, capped = "waiting", True
         if g.status == "waiting":
             g.partners = {p for p in g.partners if p in ids} or (ids - {g.id})
@@ -174,8 +174,9 @@ def _repeats(trial: tuple, budget: int, cap: int, after: tuple, arrived: dict) -
     b, c, ended, steps, added = trial
     if (b, c) == (budget, cap):
         return True
-    # it ended on its own: any budget and limit it stayed within give the same re-growth
-    room = min(arrived[f] + cap - n for f, n in zip(arrived, after, strict=True))  # both in the group's order
+    # it ended on its own: any budget and limit it stayed within give the same re-growth (a front
+    # that did not go back, ``n == arrived``, has no limit; ``after`` is in the group's order, as ``arrived``)
+    room = min((arrived[f] + cap - n for f, n in zip(arrived, after, strict=True) if n < arrived[f]), default=np.inf)
     return ended and steps <= budget and added < room
 
 

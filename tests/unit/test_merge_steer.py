@@ -186,3 +186,38 @@ def test_the_needed_depth_first_saves_trials_and_keeps_merges_in_the_window(monk
         merges = [layer for layer in r.layers if len(layer.parents) > 1]
         assert merges and all(layer.step == "merge" for layer in merges)
     assert 1 <= n_new < n_old  # the collector's inlets need about ten layers to turn: 12 back first
+
+
+def test_a_repeated_trial_is_known_by_its_budget_and_limits():
+    arrived = {4: 10, 6: 10, 7: 1}  # front 7 could not go back (one layer)
+    after = (7, 7, 1)  # fronts 4 and 6 went back 3 layers
+    ended = (60, 5, True, 16, 4)  # budget, limit past arrival; ended on its own in 16 steps, at most 4 layers added
+    assert S._repeats(ended, 60, 5, after, arrived)  # the same trial
+    assert S._repeats(ended, 96, 8, after, arrived)  # more room: the same re-growth
+    assert not S._repeats(ended, 10, 8, after, arrived)  # fewer steps than it made
+    assert not S._repeats(ended, 60, 1, after, arrived)  # a tighter limit: 7 + 4 layers reach 10 + 1
+    assert not S._repeats((60, 5, False, 16, 4), 96, 8, after, arrived)  # stopped by a limit: more room may go further
+    # only fronts that went back are limited: with none, any budget it stayed within repeats it
+    assert S._repeats((60, 5, True, 16, 30), 96, 8, (10, 10, 1), arrived)
+
+
+def test_steered_fronts_stop_near_where_they_arrived(monkeypatch):
+    # on the collector, every re-grown front that went back ends at most k + STEER_PAST layers past its
+    # arrival, and the merge is still planned inside the window
+    seen = []
+    regrow = S._regrow
+
+    def checked(tree, group, direction, budget, arrived=None, past=0):
+        before = {g.id: len(g.drafts) for g in group}
+        out = regrow(tree, group, direction, budget, arrived, past)
+        assert arrived is not None and past > S.STEER_PAST
+        for g in group:
+            if before[g.id] < arrived[g.id]:
+                assert len(g.drafts) <= arrived[g.id] + past
+        seen.append(out)
+        return out
+
+    monkeypatch.setattr(S, "_regrow", checked)
+    r = nuslice.slice_mesh(nuslice.examples.collector(), layer_height=H, min_thickness=A, max_thickness=B)
+    assert seen
+    assert all(layer.step == "merge" for layer in r.layers if len(layer.parents) > 1)

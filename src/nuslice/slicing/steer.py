@@ -1,8 +1,9 @@
 """Merge steering: the arriving fronts step again, towards a merge direction, when no merge plane fits.
 
-Each front goes back up to a few layers (:data:`STEER_BACK`) and is stepped again
-with the merge direction proposed, so that its last planes turn towards it; the
-merge is planned again on the new tops (:func:`steer`, used by
+Each front goes back up to a few layers (:data:`STEER_BACK`, the depth the turn
+may need first: :func:`back_order`) and is stepped again with the merge
+direction proposed, so that its last planes turn towards it; the merge is
+planned again on the new tops (:func:`steer`, used by
 :mod:`nuslice.slicing.merge`). Every trial is undone from the face marks' log;
 the best plan's state is restored at the end.
 """
@@ -17,7 +18,7 @@ from .merge_plan import FACING_COS, _directions, own_faces, plan_merge
 
 __all__ = ["back_order", "steer", "STEER_BACK"]
 
-#: A steered front stops this many layers past the ``k`` it went back (beyond the layer it arrived with).
+#: A steered front that went back ``k`` layers stops at most ``k`` and this many layers past where it arrived.
 STEER_PAST = 2
 #: The share of :func:`turn_layers` a steering depth must reach to be tried first (:func:`back_order`).
 STEER_NEED_SHARE = 0.5
@@ -61,13 +62,17 @@ def _regrow(tree, group: list[FrontRun], direction, budget: int, arrived: dict |
     """Step the fronts of ``group`` (the lowest first), proposing a direction, until each waits or stops.
 
     ``direction`` is one (3,) vector for all of them or a dict front id -> (3,) vector.
-    ``arrived`` (front id -> its layers when it arrived at the merge): no front that
-    went back goes on past ``past`` layers more than it had then (one that runs on past the merge
-    alone, while the others wait on it, gives no plan that rests on them all: on the
-    collector subdivided 3x, one inlet went back 6 layers and climbed 72 up the
-    outlet). Returns ``(ended, steps, added)``: whether every front waited or
-    stopped on its own (neither ``budget`` nor ``past`` stopped one), the steps
-    made and the most layers a front added.
+    ``arrived`` (front id -> its layers when it arrived at the merge) applies to the
+    fronts that went back: once back where it arrived, such a front stops when a
+    front of the group waits on it (as in :func:`~nuslice.slicing.merge.try_merge`:
+    the fronts it meets stop where they are), and in any case ``past`` layers
+    further. Without it, a front met by the others while they wait ran on alone
+    past the merge, and gave no plan resting on them all: on the collector
+    subdivided 3x, one inlet went back 6 layers and climbed 78 up the outlet. A
+    front too short to go back grows as before (AnkleBaseV1: new fronts grow 9
+    layers from none). Returns ``(ended, steps, added)``: whether every front
+    waited or stopped on its own (neither ``budget`` nor ``past`` stopped one), the
+    steps made and the most layers a front added.
     """
     ids = {g.id for g in group}
     start = {g.id: len(g.drafts) for g in group}
@@ -89,6 +94,10 @@ def _regrow(tree, group: list[FrontRun], direction, budget: int, arrived: dict |
             g.status, capped = "waiting", True
         if g.status == "waiting":
             g.partners = {p for p in g.partners if p in ids} or (ids - {g.id})
+            for f in group:  # as in try_merge, a front it meets stops there, once back where it arrived
+                if arrived is not None and f.id in g.partners and f.status == "active" and start[f.id] < arrived[f.id] <= len(f.drafts):
+                    f.status = "waiting"
+                    f.partners.add(g.id)
     ended = not capped and not any(g.status == "active" for g in group)
     for g in group:
         g.status, g.steer = "waiting", None
@@ -184,11 +193,13 @@ def steer(tree, group: list[FrontRun], plan, own: np.ndarray | None = None):
     """Step the arriving fronts again, towards a merge direction, and re-plan (best plan kept).
 
     For each target of :func:`_targets` in turn and ``k`` in :data:`STEER_BACK`
-    (the depth the turn likely needs first, :func:`back_order`),
+    (from the shallowest depth that may give the turn, :func:`back_order`),
     every front of the group goes back ``k`` layers and is stepped again with its
     target proposed first (the usual corrections keep each layer in the window,
-    so the planes turn as fast as the window allows). The first plan inside the
-    window is taken; if none is, the plan with the smallest worst violation.
+    so the planes turn as fast as the window allows); a front that went back
+    stops where it arrived once a front of the group waits on it, and at most
+    ``k + STEER_PAST`` layers past it (:func:`_regrow`). The first plan inside
+    the window is taken; if none is, the plan with the smallest worst violation.
     """
     if plan is None:
         return None

@@ -16,6 +16,7 @@ import pytest
 
 import nuslice
 from fixtures import parts as P
+from fixtures.variants import three_runs
 from invariants import check_result
 from nuslice.metrics import part_metrics
 from nuslice.slicing import plans
@@ -25,17 +26,8 @@ A, H, B = 1.0, 2.0, 3.0
 
 @pytest.fixture(scope="module")
 def runs():
-    tm = P.flared_foot()
-    kw = dict(layer_height=H, min_thickness=A, max_thickness=B)
-    chosen = nuslice.slice_mesh(tm, **kw)
-    saved = plans.plate_heights
-    plans.plate_heights = lambda params: []  # the default plan alone
-    try:
-        default = nuslice.slice_mesh(tm, **kw)
-    finally:
-        plans.plate_heights = saved
-    flat = nuslice.slice_mesh(tm, strategy="uniform", **kw)
-    return chosen, default, flat
+    # as it is, with the default plan alone, and flat
+    return three_runs(P.flared_foot(), plans, "plate_heights", lambda params: [], layer_height=H, min_thickness=A, max_thickness=B)
 
 
 def test_the_thick_plate_layer_is_chosen_and_every_layer_is_in_the_window(runs):

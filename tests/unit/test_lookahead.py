@@ -20,6 +20,7 @@ import trimesh
 import nuslice
 import nuslice.slicing.engine as engine
 from fixtures import parts as P
+from fixtures.variants import three_runs
 from invariants import check_result
 from nuslice.metrics import part_metrics
 from nuslice.slicing import lookahead
@@ -42,17 +43,9 @@ def leaning_leg(r: float = 8.0, lean: float = 60.0, length: float = 60.0) -> tri
 
 @pytest.fixture(scope="module")
 def runs():
-    tm = leaning_leg()
-    kw = dict(layer_height=H, min_thickness=A, max_thickness=B)
-    on = nuslice.slice_mesh(tm, **kw)
-    saved = engine.first_layer
-    engine.first_layer = lambda tree, front, stepper, candidates: candidates  # the plate-parallel start alone
-    try:
-        off = nuslice.slice_mesh(tm, **kw)
-    finally:
-        engine.first_layer = saved
-    flat = nuslice.slice_mesh(tm, strategy="uniform", **kw)
-    return on, off, flat
+    # as it is, with the plate-parallel start alone, and flat
+    return three_runs(leaning_leg(), engine, "first_layer", lambda tree, front, stepper, candidates: candidates,
+                      layer_height=H, min_thickness=A, max_thickness=B)
 
 
 def test_the_tilted_first_layer_is_chosen_and_in_the_window(runs):

@@ -129,26 +129,24 @@ def test_inside_loops_of_a_section_with_a_hole():
 
 
 def _dense_closure(sec, seeds):
-    """The closure as first written: every pair of boxes at once (a (k, k) table)."""
-    closed = np.flatnonzero(sec.closed)
-    out = np.zeros(sec.n_loops, bool)
-    take = np.asarray(seeds, bool)[closed]
-    if not take.any() or take.all():
-        out[closed[take]] = True
-        return out
-    p2 = sec.plane.to_2d(sec.points)
-    lo = np.minimum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
-    hi = np.maximum.reduceat(p2, sec.offsets[:-1], axis=0)[closed]
+    """The closure as first written: every pair of boxes at once (a (k, k) table), the boxes loop by loop."""
     from nuslice.tolerances import CULL_RTOL
 
+    p2 = sec.plane.to_2d(sec.points)
     tol = CULL_RTOL * float(np.abs(p2).max(initial=1.0))
-    meet = np.all((lo[:, None, :] <= hi[None, :, :] + tol) & (hi[:, None, :] >= lo[None, :, :] - tol), axis=2)
-    while True:
-        more = take | meet[take].any(axis=0)
-        if (more == take).all():
+    loops = [p2[sec.offsets[i] : sec.offsets[i + 1]] for i in range(sec.n_loops) if sec.closed[i]]
+    ids = np.flatnonzero(sec.closed)
+    box_lo = np.array([q.min(axis=0) for q in loops]).reshape(-1, 2)
+    box_hi = np.array([q.max(axis=0) for q in loops]).reshape(-1, 2)
+    meet = np.all((box_lo[:, None, :] <= box_hi[None, :, :] + tol) & (box_hi[:, None, :] >= box_lo[None, :, :] - tol), axis=2)
+    taken = np.asarray(seeds, bool)[ids]
+    while taken.any() and not taken.all():
+        grown = taken | meet[taken].any(axis=0)
+        if np.array_equal(grown, taken):
             break
-        take = more
-    out[closed[take]] = True
+        taken = grown
+    out = np.zeros(sec.n_loops, bool)
+    out[ids[taken]] = True
     return out
 
 

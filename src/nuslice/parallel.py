@@ -38,7 +38,7 @@ from typing import TypeVar
 
 import numpy as np
 
-__all__ = ["MIN_ROWS", "Background", "for_chunks", "prefetch", "workers"]
+__all__ = ["MIN_ROWS", "Background", "executor", "for_chunks", "prefetch", "workers"]
 
 T = TypeVar("T")
 
@@ -78,7 +78,8 @@ def _mark_worker() -> None:
     _local.worker = True
 
 
-def _executor() -> ThreadPoolExecutor:
+def executor() -> ThreadPoolExecutor:
+    """The one worker thread's pool (made on first use; a forked child makes its own)."""
     global _pool
     if _pool is None:
         with _lock:
@@ -126,7 +127,7 @@ def for_chunks(fn: Callable[[int, int], T], n: int, chunk: int) -> list[T]:
         with np.errstate(**err):
             return [fn(s, min(n, s + chunk)) for s in starts[half:]]
 
-    future = _executor().submit(second)
+    future = executor().submit(second)
     try:
         first = [fn(s, min(n, s + chunk)) for s in starts[:half]]
     except BaseException:

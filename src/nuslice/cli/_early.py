@@ -39,8 +39,8 @@ def end(status: int) -> int:
     A ``KeyboardInterrupt`` that comes while an import runs code through ``exec`` of a
     string (scipy's import does, through numpy's) can leave CPython 3.11 marking the
     interrupt as unhandled although the command line caught it: the interpreter then ends
-    the process *by* SIGINT after its shutdown, status -2 instead of 130 (seen in about
-    one run in four with the signal during scipy's import). The run has cleaned up
+    the process *by* SIGINT after its shutdown, status -2 instead of 130 (9 runs of 30 with
+    a SIGINT 0.5 to 0.6 s after the start of a slice, during scipy's import). The run has cleaned up
     (every ``finally`` ran, its one line is printed), so the streams are flushed and the
     process ends with the status it chose.
     """

@@ -12,7 +12,6 @@ the same section region).
 from __future__ import annotations
 
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -23,6 +22,7 @@ from ..geometry.plane import Plane
 from ..geometry.regions import classify_loops, inside_loops, nesting_closure
 from ..geometry.scratch import FaceScratch, unique_ids
 from ..geometry.section import Section, section
+from ..parallel import executor
 from .wedge import link_components, wedge_flood, wedge_walk
 
 __all__ = ["band_components", "band_faces", "between_faces", "flood", "reachable_faces", "section_and_reach", "wedge_flood"]
@@ -226,19 +226,9 @@ def reachable_faces(
 #: the gain (0-5 %, within noise, at 1M and 4M faces); see docs/performance.md.
 PARALLEL_MIN_FACES = 200_000
 
-_pool: ThreadPoolExecutor | None = None
-_pool_lock = threading.Lock()
-
-
 def _executor() -> ThreadPoolExecutor | None:
-    global _pool
-    if os.environ.get("NUSLICE_THREADS", "0") != "1":
-        return None
-    if _pool is None:
-        with _pool_lock:
-            if _pool is None:
-                _pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nuslice-section")
-    return _pool
+    """The worker thread of :mod:`nuslice.parallel` with ``NUSLICE_THREADS=1``, else None."""
+    return executor() if os.environ.get("NUSLICE_THREADS", "0") == "1" else None
 
 
 def section_and_reach(

@@ -28,6 +28,8 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 __all__ = [
+    "check_no_overlap",
+    "deposited_before",
     "InvariantError",
     "check_result",
     "check_uniform",
@@ -226,6 +228,82 @@ def _loop_next(offsets: np.ndarray, closed: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- report
+def _in_loops(points2: np.ndarray, layer, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Whether each 2-D point (in the layer plane's basis ``u, v``) lies inside the layer's region (even-odd over its loops)."""
+    from matplotlib.path import Path as MplPath
+
+    inside = np.zeros(len(points2), bool)
+    o = layer.plane.origin
+    for k in range(layer.n_loops):
+        q = layer.loop(k) - o
+        if len(q) >= 3:
+            inside ^= MplPath(np.c_[q @ u, q @ v]).contains_points(points2)
+    return inside
+
+
+def deposited_before(result, upto: int, tris: np.ndarray, pad: float, reach: float) -> np.ndarray:
+    """(m,) bool: faces lying wholly in material the layers printed before ``upto`` deposited.
+
+    A layer deposits its slab (between the plane its thickness is measured from and
+    its own plane) over its loops. A corner of a face counts as deposited when it
+    lies in some such slab (``pad`` either way) and projects onto that layer's plane
+    inside its loops or within ``reach`` of a loop point (the surface's corners
+    project onto the loops' outline); a face, when its three corners do. Computed
+    here from the planes and loops alone (own code, not the library's marks).
+    """
+    pts = tris.reshape(-1, 3)
+    dep = np.zeros(len(pts), bool)
+    for l in result.layers[:upto]:
+        if l.n_loops == 0:
+            continue
+        below = result.parent_plane(l)
+        cand = np.flatnonzero(~dep)
+        p = pts[cand]
+        cand = cand[((p - below.origin) @ below.normal >= -pad) & ((p - l.plane.origin) @ l.plane.normal <= pad)]
+        if len(cand) == 0:
+            continue
+        u, v = _basis(l.plane.normal)
+        c = pts[cand] - l.plane.origin
+        c2 = np.c_[c @ u, c @ v]
+        q = l.points - l.plane.origin
+        near = cKDTree(np.c_[q @ u, q @ v]).query(c2, k=1)[0] <= reach
+        dep[cand[near | _in_loops(c2, l, u, v)]] = True
+    return dep.reshape(-1, 3).all(axis=1)
+
+
+def check_no_overlap(result, A: float) -> None:
+    """Nothing deposited twice: the middle of each layer's slab lies in no other layer's slab.
+
+    For every layer ``i``, its loop points moved back half their thickness towards the
+    plane it rests on; each such point must not lie deeper than ``A / 4`` inside the
+    slab of another layer ``j`` (between ``j``'s lower plane and its plane) at a place
+    over ``j``'s loops. Quadratic in the layers: for fixtures, not for large parts.
+    """
+    layers = result.layers
+    mids = []
+    for l in layers:
+        below = result.parent_plane(l)
+        t = below.signed_distance(l.points) if len(l.points) else np.zeros(0)
+        mids.append(l.points - 0.5 * t[:, None] * below.normal[None, :])
+    margin = 0.25 * A
+    for j, lj in enumerate(layers):
+        below = result.parent_plane(lj)
+        u, v = _basis(lj.plane.normal)
+        for i, m in enumerate(mids):
+            if i == j or len(m) == 0 or lj.n_loops == 0:
+                continue
+            a = below.signed_distance(m)
+            b = lj.plane.signed_distance(m)
+            deep = (a > margin) & (b < -margin)
+            if not deep.any():
+                continue
+            q = m[deep] - lj.plane.origin
+            hit = _in_loops(np.c_[q @ u, q @ v], lj, u, v)
+            if hit.any():
+                _fail(f"layer {layers[i].index}'s slab overlaps layer {lj.index}'s (material deposited twice), "
+                      f"e.g. at {np.round(m[deep][hit][0], 3).tolist()}")
+
+
 @dataclass
 class Report:
     layers: int = 0
@@ -535,6 +613,7 @@ def check_result(
         return lab[pos]
 
     flooded_any = np.zeros(mesh.n_faces, bool)
+    deposited_cache: dict = {}
     import nuslice
 
     warnings = result.summary.get("warnings", [])
@@ -613,7 +692,24 @@ def check_result(
                 if not (connected or near):
                     continue
                 d = ltree.query(q, k=1)[0]
-                if np.mean(d <= 10 * tol) < 0.9:
+                if np.mean(d <= 10 * tol) < 0.9 and connected and not near:
+                    # connected only through material already deposited (a layer closing the gap
+                    # between two fronts that face each other): flood again without those faces
+                    if l.index not in deposited_cache:
+                        deposited_cache.clear()
+                        deposited_cache[l.index] = deposited_before(result, l.index, tris, pad, B)
+                    dep = deposited_cache[l.index]
+                    fresh = np.zeros(mesh.n_faces, bool)
+                    for plane, _gpts, gfaces in groups:
+                        w2 = wedge_faces(tris, plane.origin, plane.normal, l.plane.origin, l.plane.normal, pad, upper_pad=-pad)
+                        w2[full.faces[full.faces >= 0]] = True
+                        w2[l.faces[l.faces >= 0]] = True
+                        w2 &= ~dep
+                        w2[gfaces] = True
+                        g2 = adj if single_stack else edge_graph(pairs, V, plane.origin, plane.normal, l.plane.origin, l.plane.normal, low=-pad, high=pad, m=mesh.n_faces)
+                        fresh |= flood_faces(g2, w2, gfaces)
+                    connected = bool(fresh[qf[qf >= 0]].any())
+                if np.mean(d <= 10 * tol) < 0.9 and (connected or near):
                     why = "surface-connected to the parent's loops between the planes" if connected else f"within {adjacent:.3g} mm of the parent's loops"
                     _fail(
                         f"layer {l.index}: a loop of the full section (centroid {np.round(q.mean(axis=0), 3).tolist()}, "

@@ -83,9 +83,16 @@ def test_the_other_plate_layers():
     assert plans.plate_heights(nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=H)) == []
 
 
+class _Marks:
+    in_trial = False
+
+
 class _Tree:
     def __init__(self, h):
-        self.h, self.params, self.progress, self.drafts, self.claimed = h, None, "caller", {}, {}
+        self.h, self.params, self.progress, self.drafts, self.claimed, self.marks = h, None, "caller", {}, {}, _Marks()
+
+    def grow(self, n):
+        self.drafts.update(dict.fromkeys(range(len(self.drafts), len(self.drafts) + n)))
 
 
 def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
@@ -97,9 +104,11 @@ def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
     def build(h, watch):
         t = _Tree(h)
         built.append(h)
-        cb = watch(t)
+        check, cb = watch(t)
         if h == 2.5:
-            cb(0.5, 1)  # 5 mm^2 overhanging is under the budget (0.98 x 100 scaled by 10 / 100): it goes on
+            cb(0.5, 1)
+            t.grow(plans.WATCH_EVERY)
+            check(t)  # 5 mm^2 overhanging is under the budget (0.98 x 100 scaled by 10 / 100): it goes on
         return t
 
     first = _Tree(None)
@@ -111,10 +120,33 @@ def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
     monkeypatch.setattr(plans, "overhanging", lambda tree: 1e9)  # every other plan loses while it grows
 
     def build_lost(h, watch):
-        watch(_Tree(h))(0.5, 1)
+        t = _Tree(h)
+        check, _ = watch(t)
+        t.grow(plans.WATCH_EVERY - 1)
+        check(t)  # not yet: it looks every WATCH_EVERY layers
+        t.grow(1)
+        t.marks.in_trial = True
+        check(t)  # nor inside a trial (steering may undo what it counts)
+        t.marks.in_trial = False
+        check(t)
         raise AssertionError("not abandoned")
 
     assert plans.best_result(first, build_lost, lambda t: t, lambda t: verdicts[t.h]) is first
+
+
+def test_a_plan_is_abandoned_by_its_layers_not_by_the_clock(monkeypatch):
+    """Where the other plans are abandoned does not depend on when progress is reported: the same
+    part gives the same layers with a report at every step or none at all (the inverted Y gave
+    42, 44 or 45 layers from run to run when the check ran from the timed progress callback)."""
+    from nuslice.slicing import engine
+
+    mesh = P.inverted_y()
+    runs = []
+    for every in (0.0, 1e9):
+        monkeypatch.setattr(engine, "REPORT_EVERY", every)
+        r = nuslice.slice_mesh(mesh.copy(), layer_height=2, min_thickness=1, max_thickness=3, progress=lambda f, c: None)
+        runs.append([(l.front, l.step, l.plane.origin.tobytes(), l.plane.normal.tobytes(), l.points.tobytes()) for l in r.layers])
+    assert runs[0] == runs[1]
 
 
 def test_the_progress_runs_once_over_all_plans(monkeypatch):

@@ -46,7 +46,8 @@ from .fronts import Draft, FrontRun, Top, make_top, next_front, split_groups, su
 from .growth import slice_unreached
 from .hints import tree_hints
 from .lookahead import first_layer
-from .marks import FaceMarks
+from .marks import FaceMarks, FreshMask
+from .rings import came_round
 from .merge import resolve_waiting, try_merge
 from .params import SliceParams, make_params
 from .plans import best_result, first_progress
@@ -71,16 +72,6 @@ SPLIT_REACH = 1.0
 MERGE_SPLIT_HOLD = 3
 #: Seconds between two calls of the progress callback (its covered area is a sum over the mesh).
 REPORT_EVERY = 0.1
-#: A front may re-reach material its own last layers reached; older finished
-#: material means it came round a ring (it ends there; what is left is sliced later).
-CYCLE_RECENT = 3
-#: Its ancestors' material counts as its own old material only once a front has this many
-#: layers (a ring takes many layers to come round; near the junction it grew from, a young
-#: front meets its ancestors' layers without having come round anything: at 12, distorted_a
-#: lost a front that way and its support rose from 1.83 to 2.00 %).
-RING_OWN_LAYERS = 30
-
-
 class Tree:
     """The layers being built: fronts, their drafts, covered faces, warnings."""
 
@@ -89,7 +80,7 @@ class Tree:
         self.eps = SECTION_EPS * mesh.scale
         self.scratch = FaceScratch(mesh.n_faces)  # the run's scratch arrays, not the frozen mesh's
         self._first_forced = None  # the candidate a look-ahead trial forces (slicing.lookahead)
-        self.plate_height, self.foot_tried = params.layer_height, False  # a plan's plate layer (slicing.plans)
+        self.plate_height, self.foot_tried, self.check = params.layer_height, False, None  # a plan's plate layer and watch (slicing.plans)
         self.win = params.window
         self.base = Plane(params.base_origin, params.base_normal)
         self.total_area = float(mesh.face_areas.sum())
@@ -135,7 +126,9 @@ class Tree:
         return f
 
     def report(self, *, final: bool = False) -> None:
-        """Call ``progress`` (at most every ``REPORT_EVERY`` seconds, and at the end)."""
+        """Call ``check`` (a watched plan's, :mod:`nuslice.slicing.plans`), then ``progress`` (at most every ``REPORT_EVERY`` seconds, and at the end)."""
+        if self.check is not None:
+            self.check(self)
         if self.progress is not None:
             now = time.perf_counter()
             if not final and now - self._reported < REPORT_EVERY:
@@ -164,45 +157,8 @@ class Tree:
         return {int(x) for x in unique_ids(o) if x not in front.ancestors}
 
     def cycled(self, front: FrontRun, faces: np.ndarray) -> bool:
-        """Whether ``faces`` hold material ``front`` finished in an older layer (it came round a ring).
-
-        A face counts as finished when the front (or, once it has
-        :data:`RING_OWN_LAYERS` layers, one of its ancestors) first reached it, in a
-        layer that is not among the last :data:`CYCLE_RECENT` layers of that front
-        nor the layer the front started on, and the face lies wholly in that layer's
-        slab (a long face of a coarse mesh, spanning many layers, does not).
-        """
-        if not self.branch:
-            return False
-        faces = np.asarray(faces, np.int64)
-        if len(front.drafts) <= CYCLE_RECENT:
-            return False
-        ol = self.owner_layer[faces]
-        # its own and its ancestors' material (a front grown from a split or a merge comes round to
-        # what its ancestors deposited), except the last CYCLE_RECENT layers of each (where it grew from)
-        # and the layer it started on
-        mine = [front.id, *front.ancestors] if len(front.drafts) >= RING_OWN_LAYERS else [front.id]
-        recent = [u for a in mine for u in self.fronts[a].drafts[-CYCLE_RECENT:]]
-        first = self.drafts.get(front.drafts[0])
-        recent += list(first.parents) if first is not None else []
-        sel = np.isin(self.owner[faces], mine) & (ol >= 0) & ~np.isin(ol, recent)
-        if not sel.any():
-            return False
-        faces, ol = faces[sel], ol[sel]
-        ok = np.array([u in self.drafts and self.drafts[u].below is not None for u in ol.tolist()])
-        if not ok.any():
-            return False
-        faces, ol = faces[ok], ol[ok]
-        ko = np.array([self.drafts[u].plane.origin for u in ol.tolist()])
-        kn = np.array([self.drafts[u].plane.normal for u in ol.tolist()])
-        po = np.array([self.drafts[u].below.origin for u in ol.tolist()])
-        pn = np.array([self.drafts[u].below.normal for u in ol.tolist()])
-        tri = self.mesh.corners(faces)  # (k, 3, 3)
-        tol = 1e-6 * self.mesh.scale + CAP_RTOL * self.params.layer_height
-        a = np.einsum("kij,kj->ki", tri - po[:, None, :], pn)
-        b = np.einsum("kij,kj->ki", tri - ko[:, None, :], kn)
-        inside = (a >= -tol).all(axis=1) & (b <= tol).all(axis=1)
-        return bool(inside.any())
+        """Whether ``faces`` hold material ``front`` finished in an older layer (:func:`~nuslice.slicing.rings.came_round`)."""
+        return self.branch and came_round(self, front, faces)
 
     def accept(self, front: FrontRun, cut: Cut, plane: Plane, below: Top, iterations: int, kind: str, step: str) -> bool:
         """Add the layer of ``cut`` (on ``plane``) deposited on ``below``, the top of ``front``.
@@ -245,14 +201,23 @@ class Tree:
         return True
 
     def pop(self, front: FrontRun) -> Draft:
-        """Remove ``front``'s last layer (its faces stay covered: what replaces it covers them again)."""
+        """Remove ``front``'s last layer and the marks of the faces only it reached (they are free again)."""
         front.tops.pop()
-        return self.drafts.pop(front.drafts.pop())
+        d = self.drafts.pop(front.drafts.pop())
+        mine = self.claimed.get(d.uid)  # the faces it was the first to reach (some may have been undone)
+        gone = unique_ids(np.concatenate(mine)) if mine else np.zeros(0, np.int64)
+        gone = gone[self.owner_layer[gone] == d.uid]
+        for name, value in (("owner", -1), ("owner_layer", -1), ("covered", False)):
+            self.marks.set(name, gone, value)
+        return d
 
     def cut(self, plane: Plane, below: Top, front: FrontRun) -> Cut | None:
         # with several fronts a plane crosses other branches too: section only near this front's walk
         near = self.branch and len(self.fronts) > 1
-        return cut_plane(self.mesh, plane, below.plane, below.seeds, self.eps, self.scratch, front.mask, not self.branch, near)
+        return cut_plane(self.mesh, plane, below.plane, below.seeds, self.eps, self.scratch, self.walkable(front, below), not self.branch, near)
+
+    def walkable(self, front: FrontRun, top: Top):  # front.mask, and in a tree what no layer deposited yet
+        return FreshMask(self.marks, [top], front.closed, front.mask) if front.closed else front.mask
 
     # -- one step
     def step(self, front: FrontRun, stepper: Stepper) -> tuple[bool, int]:
@@ -293,12 +258,12 @@ class Tree:
         """Continue ``front`` as one child front per piece its top falls apart into."""
         if not self.branch or len(front.drafts) < front.split_hold:
             return
-        groups = split_groups(self.mesh, front.top, SPLIT_REACH * self.params.max_thickness, self.eps, front.mask)
+        groups = split_groups(self.mesh, front.top, SPLIT_REACH * self.params.max_thickness, self.eps, self.walkable(front, front.top))
         if len(groups) <= 1:
             return
         front.status = "split"
         for loops, seeds in groups:
-            child = self.new_front(front.id, subset_top(front.top, loops, seeds, self.params.sampling_distance), mask=front.mask)
+            child = self.new_front(front.id, subset_top(front.top, loops, seeds, self.params.sampling_distance), mask=front.mask, closed=front.closed)
             child.no_merge = front.no_merge
             front.children.append(child.id)
             # each piece's own faces are its child's: a sibling whose tilted plane reaches
@@ -308,13 +273,13 @@ class Tree:
     # -- the end of a front
     def remainder(self, front: FrontRun, top: Top, reach: float) -> tuple[np.ndarray, float]:
         """Faces above ``top`` within ``reach`` connected to it, and their highest point above it."""
-        rem = remainder(self.mesh, top.plane, top.seeds, reach, self.eps, self.scratch, front.mask, not self.branch)
+        rem = remainder(self.mesh, top.plane, top.seeds, reach, self.eps, self.scratch, self.walkable(front, top), not self.branch)
         return rem, height_above(self.mesh, rem, top.plane)
 
     def cap(self, front: FrontRun, t: float, rem: np.ndarray, iterations: int) -> bool:
         """Close ``front`` with a plane parallel to its top at height ``t``; False if it cuts nothing."""
         top = front.top
-        found = cap_cut(self.mesh, top.plane, t, top.seeds, self.eps, self.params.layer_height, self.scratch, front.mask, not self.branch)
+        found = cap_cut(self.mesh, top.plane, t, top.seeds, self.eps, self.params.layer_height, self.scratch, self.walkable(front, top), not self.branch)
         if found is None:
             return False
         cut, plane = found
@@ -393,7 +358,11 @@ class Tree:
         if self.cycled(front, rem):
             front.status = "cycled"
             return "done"
-        if t <= CAP_RTOL * p.layer_height:
+        # a merge that closed the gap between fronts facing each other: its loop faces reach
+        # beyond it only into what those fronts deposited (FreshMask), and nothing else is left
+        first = self.drafts[front.drafts[0]] if len(front.drafts) == 1 and front.closed else None
+        closed = first is not None and any(float(self.drafts[u].plane.normal @ first.plane.normal) < 0 for u in first.parents) and bool(np.isin(rem, top.seeds).all())
+        if t <= CAP_RTOL * p.layer_height or closed:
             self.marks.set("covered", rem, True)
             return "done"
         if t <= hi:
@@ -487,7 +456,7 @@ def slice_prepared(
         tree = Tree(mesh, params, progress, branch=fronts == "branch")
         tree.unreached_mode, tree.stepper, tree.progress = unreached, stepper, first_progress(tree, progress, judge)
         if plate_height is not None:  # an other plan's plate layer, its growth watched (slicing.plans)
-            tree.plate_height, tree.progress = plate_height, watch(tree)
+            tree.plate_height, (tree.check, tree.progress) = plate_height, watch(tree)
         grow(tree, stepper)
         if fronts == "branch" and unreached == "slice":
             slice_unreached(tree, lambda: grow(tree, stepper))

@@ -130,6 +130,7 @@ class FrontRun:
     no_merge: bool = False
     steer: np.ndarray | None = None
     split_hold: int = 0
+    closed: frozenset = frozenset()  # fronts whose deposited faces its walks never enter (slicing.marks.FreshMask)
 
     @property
     def top(self) -> Top:

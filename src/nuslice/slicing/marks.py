@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FaceMarks", "OwnerMask"]
+__all__ = ["FaceMarks", "OwnerMask", "FreshMask"]
 
 
 class FaceMarks:
@@ -58,6 +58,11 @@ class FaceMarks:
         for name, faces, _, value in writes:
             self.set(name, faces, value)
 
+    @property
+    def in_trial(self) -> bool:
+        """Whether a trial is open (its writes may still be undone)."""
+        return self._depth > 0
+
     def end(self) -> None:
         self._depth -= 1
         if self._depth == 0:
@@ -82,6 +87,59 @@ class OwnerMask:
     def take(self, faces: np.ndarray) -> np.ndarray:
         o = self.owner.take(faces) + 1
         return self._table.take(np.minimum(o, len(self._table) - 1))
+
+    def __getitem__(self, faces: np.ndarray) -> np.ndarray:
+        return self.take(np.asarray(faces, np.int64))
+
+
+class FreshMask:
+    """The faces a layer on ``tops`` may walk: all but those an older layer of ``lineage`` deposited.
+
+    ``take(faces)`` is ``base[faces]`` and not (``covered``, first reached by a front of
+    ``lineage`` in a layer other than the tops', and not a loop face of the tops),
+    read lazily (valid while the marks do not change). A layer's walk starts on its
+    tops' loop faces (``Top.seeds``, which straddle the top planes) and goes on
+    through material its own fronts have not deposited (the faces the tops' own
+    layers first reached include those touching their planes from above). Faces
+    another front reached stay walkable: reaching them is how two fronts meet.
+    Without it the front that closed the crown of a standing ring (its plane facing
+    the other side) walked on into that side's layers and deposited them a second
+    time, and the merge walks there ran down the other side to the ring's foot.
+
+    Parameters
+    ----------
+    marks : FaceMarks
+        The tree's face marks (``covered``, ``owner``, ``owner_layer``), read at each ``take``.
+    tops : sequence of Top
+        The tops the layer rests on: their ``index`` (a draft id or None) and ``seeds``.
+    lineage : iterable of int
+        The fronts whose deposited faces are closed: the walking fronts and their ancestors.
+    base : (m,) bool or OwnerMask, optional
+        A further limit (a front's ``mask``, a merge's owners), anded in.
+    """
+
+    def __init__(self, marks: FaceMarks, tops, lineage, base=None) -> None:
+        self.marks, self.base = marks, base
+        self.lineage = OwnerMask(marks.owner, lineage)
+        self.uids = np.array(sorted({int(t.index) for t in tops if t.index is not None}) or [-2], np.int64)
+        self.seeds = np.unique(np.concatenate([np.asarray(t.seeds, np.int64) for t in tops]))
+
+    def take(self, faces: np.ndarray) -> np.ndarray:
+        faces = np.asarray(faces, np.int64)
+        closed = self.marks.covered.take(faces)
+        if closed.any():
+            closed &= self.lineage.take(faces)
+            ol = self.marks.owner_layer.take(faces)
+            for u in self.uids:
+                closed &= ol != u
+            bad = np.flatnonzero(closed)
+            if len(bad) and len(self.seeds):
+                f = faces[bad]
+                closed[bad] = self.seeds[np.minimum(np.searchsorted(self.seeds, f), len(self.seeds) - 1)] != f
+        ok = ~closed
+        if self.base is not None:
+            ok &= self.base[faces]
+        return ok
 
     def __getitem__(self, faces: np.ndarray) -> np.ndarray:
         return self.take(np.asarray(faces, np.int64))

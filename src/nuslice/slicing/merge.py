@@ -119,7 +119,7 @@ def merge(tree, group: list[FrontRun]) -> None:
     tree._uid += 1
     step = "merge" if worst <= tree.win.tol else "merge-outside"
     anc = frozenset().union(*[g.ancestors | {g.id} for g in group])
-    merged = tree.new_front(group[main].id, tops[main], ancestors=anc, split_hold=MERGE_SPLIT_HOLD)
+    merged = tree.new_front(group[main].id, tops[main], ancestors=anc, split_hold=MERGE_SPLIT_HOLD, closed=frozenset(g.id for g in group))
     seeds = unique_ids(cut.sec.faces[cut.sec.faces >= 0])
     top = make_top(cut.sec, cut.hole, cut.region, plane, seeds, uid, tree.params.sampling_distance)
     merged.tops = [top]

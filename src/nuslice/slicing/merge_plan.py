@@ -18,7 +18,7 @@ from ..geometry.scratch import unique_ids
 from ..geometry.section import section
 from .cut import keep_connected
 from .fronts import FrontRun
-from .marks import OwnerMask
+from .marks import FreshMask, OwnerMask
 from .wedge import wedge_test, wedge_walk
 
 __all__ = ["plan_merge", "own_faces", "FACING_COS", "MERGE_OFFSET_ROUNDS"]
@@ -30,10 +30,16 @@ MERGE_OFFSET_ROUNDS = 4
 FACING_COS = 0.0
 
 
-def own_faces(tree, group: list[FrontRun]) -> OwnerMask:
-    """Faces nobody reached yet or reached by the group's fronts or their ancestors (read lazily: valid while the owners stay)."""
+def own_faces(tree, group: list[FrontRun]) -> FreshMask:
+    """The faces a merge of ``group`` may walk (read lazily: valid while the face marks stay).
+
+    Faces nobody reached yet or reached by the group's fronts or their ancestors,
+    and of those only the ones no layer deposited yet or the group's tops did
+    (:class:`~nuslice.slicing.marks.FreshMask`): the walk of a top whose plane faces
+    another top never runs on through that front's layers.
+    """
     ids = set().union(*[g.ancestors | {g.id} for g in group])
-    return OwnerMask(tree.owner, [-1, *ids])
+    return FreshMask(tree.marks, [g.top for g in group], [g.id for g in group], OwnerMask(tree.owner, [-1, *ids]))
 
 
 def _evaluate(tree, plane: Plane, tops, kds, own: np.ndarray | None = None, certs: dict | None = None):

@@ -81,18 +81,35 @@ def first_progress(tree, progress: Callable | None, judge: Callable | None) -> C
     return lambda fraction, count: progress(fraction / n if tree.foot_tried else fraction, count)
 
 
+#: Accepted layers between two checks of a watched plan's overhanging area (:func:`_watch`).
+WATCH_EVERY = 16
+
+
 def _watch(limit: float, progress: Callable | None, i: int, n: int) -> Callable:
-    """For plan ``i`` of ``n``: a progress callback that stops its growth once it leaves ``limit``
-    mm^2 overhanging, and reports ``(i + fraction) / n`` to the caller's ``progress``."""
+    """For plan ``i`` of ``n``: ``(check, progress)`` callbacks of a tree; ``check`` stops its growth
+    once it leaves ``limit`` mm^2 overhanging, ``progress`` reports ``(i + fraction) / n`` to the caller's.
 
-    def watch(tree) -> Callable[[float, int], None]:
-        def check(fraction: float, count: int) -> None:
-            if overhanging(tree) >= limit:
-                raise _OverBudget
-            if progress is not None:
-                progress((i + fraction) / n, count)
+    ``check(tree)`` runs at every report of the tree but looks only every :data:`WATCH_EVERY`
+    layers and never inside a trial (steering, a re-plan, a look-ahead: their layers may be
+    undone), so where a plan is abandoned depends on its layers alone, never on the clock:
+    outside trials a tree's overhanging area only grows. (Checking from the progress
+    callback, which runs every ``REPORT_EVERY`` seconds, made the choice of plan depend on
+    the machine's speed: the inverted Y gave 42, 44 or 45 layers from run to run.)
+    """
+    state = {"next": WATCH_EVERY}
 
-        return check
+    def check(tree) -> None:
+        if tree.marks.in_trial or len(tree.drafts) < state["next"]:
+            return
+        state["next"] = len(tree.drafts) + WATCH_EVERY
+        if overhanging(tree) >= limit:
+            raise _OverBudget
+
+    def watch(tree) -> tuple[Callable, Callable | None]:
+        if progress is None:
+            return check, None
+        # a plan's own end is not the run's: best_result reports 1.0 once, after the last plan
+        return check, lambda fraction, count: progress((i + fraction) / n, count) if fraction < 1.0 else None
 
     return watch
 
@@ -101,7 +118,7 @@ def best_result(first, build: Callable, finish: Callable, judge: Callable, progr
     """The result of the best plan: ``first`` (the default plan's grown tree) or another one.
 
     ``build(plate_height, watch)`` grows a new tree whose plate layers are
-    ``plate_height`` thick, ``watch(tree)`` giving its progress callback;
+    ``plate_height`` thick, ``watch(tree)`` giving its ``(check, progress)`` callbacks;
     ``finish(tree)`` makes its result; ``judge(result)`` its :data:`Verdict`.
     ``progress(fraction, count)``, the caller's: plan ``i`` of ``n`` runs from
     ``i / n`` to ``(i + 1) / n`` (an abandoned one jumps to its end), and 1.0 ends it.

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry.scratch import unique_ids
 from .fronts import FrontRun, height_key
 from .merge_plan import FACING_COS, _directions, own_faces, plan_merge
 
@@ -49,13 +48,7 @@ def _back(tree, front: FrontRun, k: int) -> None:
     for _ in range(k):
         if tree.drafts[front.drafts[-1]].kind != "layer":
             break
-        d = tree.pop(front)
-        mine = tree.claimed.get(d.uid)  # the faces it was the first to reach (some may have been undone)
-        gone = unique_ids(np.concatenate(mine)) if mine else np.zeros(0, np.int64)
-        gone = gone[tree.owner_layer[gone] == d.uid]
-        tree.marks.set("owner", gone, -1)
-        tree.marks.set("owner_layer", gone, -1)
-        tree.marks.set("covered", gone, False)
+        tree.pop(front)  # it frees the faces only that layer reached
 
 
 def _regrow(tree, group: list[FrontRun], direction, budget: int, arrived: dict | None = None, past: int = 0) -> tuple[bool, int, int]:

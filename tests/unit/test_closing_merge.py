@@ -28,8 +28,8 @@ def _crown_front(r):
     return out
 
 
-@pytest.mark.parametrize("make", [P.standing_ring, P.u_tube], ids=["standing_ring", "u_tube"])
-def test_a_closing_merge_deposits_the_gap_once(make):
+@pytest.mark.parametrize(("make", "radius"), [(P.standing_ring, 5.0), (P.u_tube, 6.0)], ids=["standing_ring", "u_tube"])
+def test_a_closing_merge_deposits_the_gap_once(make, radius):
     mesh = make()
     r = nuslice.slice_mesh(mesh, layer_height=H, min_thickness=A, max_thickness=B)
     check_result(r, A, B, H, require_all_sliced=True)
@@ -41,7 +41,7 @@ def test_a_closing_merge_deposits_the_gap_once(make):
     top = float(mesh.bounds[1] @ r.base.normal)
     merge = mine[0]
     # the merge layer's loops lie at the crown (within the tube's diameter of the top), none at the foot
-    assert float((merge.points @ r.base.normal).min()) > top - 2 * 5.0 - 0.5  # (faceted: the inner rim lies a hair low)
+    assert float((merge.points @ r.base.normal).min()) > top - 2 * radius - 0.5  # (faceted: the inner rim lies a hair low)
 
 
 def test_the_ring_layers_add_up_to_the_ring():

@@ -233,10 +233,11 @@ class Tree:
         ctx = StepContext(self.mesh, p, top.plane, top.sec, top.samples, normals, top.seeds)
         uniform = Candidate("uniform", n_i, p.layer_height, correctable=False)
         parallel = Candidate("parallel", n_i, p.layer_height, correctable=False)
-        candidates = [uniform] if p.uniform else [*stepper.propose(ctx), parallel]
-        if front.steer is not None and not p.uniform:  # steered towards a merge
+        flat = p.uniform or front.flat  # (a flat front: the last resort for what no other front reached)
+        candidates = [uniform] if flat else [*stepper.propose(ctx), parallel]
+        if front.steer is not None and not flat:  # steered towards a merge
             candidates.insert(0, Candidate("steer", front.steer, p.layer_height))
-        if self.branch and not p.uniform:  # a foot on the plate, a flat underside within reach
+        if self.branch and not flat:  # a foot on the plate, a flat underside within reach
             candidates[:0] = tree_hints(self, front)
             candidates = first_layer(self, front, stepper, candidates)  # a foot's first layer: the better plan ahead
         spent = 0
@@ -263,7 +264,7 @@ class Tree:
             return
         front.status = "split"
         for loops, seeds in groups:
-            child = self.new_front(front.id, subset_top(front.top, loops, seeds, self.params.sampling_distance), mask=front.mask, closed=front.closed)
+            child = self.new_front(front.id, subset_top(front.top, loops, seeds, self.params.sampling_distance), mask=front.mask, closed=front.closed, flat=front.flat)
             child.no_merge = front.no_merge
             front.children.append(child.id)
             # each piece's own faces are its child's: a sibling whose tilted plane reaches

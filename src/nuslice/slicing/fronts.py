@@ -131,6 +131,7 @@ class FrontRun:
     steer: np.ndarray | None = None
     split_hold: int = 0
     closed: frozenset = frozenset()  # fronts whose deposited faces its walks never enter (slicing.marks.FreshMask)
+    flat: bool = False  # layers parallel to its first, layer_height apart (slicing.growth's last resort)
 
     @property
     def top(self) -> Top:

@@ -32,6 +32,8 @@ __all__ = ["slice_unreached"]
 
 #: Rounds of new fronts (each round handles every region left).
 MAX_ROUNDS = 8
+#: Rounds of flat fronts on support for what is left after them (each must reach something new).
+MAX_FLAT_ROUNDS = 64
 
 
 def _regions(tree) -> list[np.ndarray]:
@@ -66,25 +68,31 @@ def _grown_starts(tree, region: np.ndarray, boundary: np.ndarray, hang: int) -> 
     return out
 
 
-def _try_front(tree, run: Callable[[], None], top: Top, *, parent: int | None, start: Plane, mask: np.ndarray, support: bool) -> bool:
+def _try_front(tree, run: Callable[[], None], top: Top, *, parent: int | None, start: Plane, mask: np.ndarray, support: bool, flat: bool = False) -> bool:
     """Grow one new front from ``top``; True when it reached faces nobody had reached."""
     before = int(tree.covered.sum())
-    f = tree.new_front(parent, top, start=start, mask=mask, support=support, no_merge=True)
+    f = tree.new_front(parent, top, start=start, mask=mask, support=support, no_merge=True, flat=flat)
     run()
     if not f.drafts:
         f.status = "done"
     return int(tree.covered.sum()) > before
 
 
-def _slice_region(tree, run, region: np.ndarray) -> bool:
-    mesh = tree.mesh
+def _slice_region(tree, run, region: np.ndarray, flat: bool = False) -> bool:
+    """Slice ``region`` (faces) as a new front: grown from the layer it hangs from, else on support.
+
+    With ``flat`` it starts on support at once and its layers stay parallel to the
+    base plane (the last resort: such a stack never turns away from what it climbs).
+    True when it reached faces nobody had reached.
+    """
+    mesh, before = tree.mesh, int(tree.covered.sum())
     nb = mesh.face_neighbors[region].ravel()
     nb = np.unique(nb[nb >= 0])
     boundary = nb[tree.covered[nb]]
     inside = np.zeros(mesh.n_faces, bool)
     inside[region] = True
     spacing = tree.params.sampling_distance
-    if len(boundary):
+    if len(boundary) and not flat:
         hangs = tree.owner_layer[boundary]
         hangs = hangs[hangs >= 0]
         if len(hangs) and int(np.bincount(hangs).argmax()) in tree.drafts:
@@ -109,16 +117,23 @@ def _slice_region(tree, run, region: np.ndarray) -> bool:
     seeds = region[d.min(axis=1) <= tree.params.max_thickness + tree.eps]
     sec, hole, reg = orient_regions(section(mesh, start, faces=region, bias=-tree.eps))
     top = make_top(sec, hole, reg, start, np.union1d(seeds, sec.faces[sec.faces >= 0]), None, spacing)
-    return _try_front(tree, run, top, parent=None, start=start, mask=inside, support=True)
+    _try_front(tree, run, top, parent=None, start=start, mask=inside, support=True, flat=flat)
+    return int(tree.covered.sum()) > before
 
 
 def slice_unreached(tree, run: Callable[[], None]) -> None:
-    """Slice the regions no front reached as new fronts (``run`` grows the active fronts)."""
-    for _ in range(MAX_ROUNDS):
-        progress = False
-        for region in _regions(tree):
-            if tree.covered[region].any():
-                continue  # reached meanwhile by a front of this round
-            progress |= _slice_region(tree, run, region)
-        if not progress:
-            return
+    """Slice the regions no front reached as new fronts (``run`` grows the active fronts).
+
+    :data:`MAX_ROUNDS` rounds of grown or support-started fronts; then, for whatever
+    is still left, rounds of flat fronts on support (at most :data:`MAX_FLAT_ROUNDS`,
+    each reaching something new), so that nothing is left unsliced.
+    """
+    for flat, rounds in ((False, MAX_ROUNDS), (True, MAX_FLAT_ROUNDS)):
+        for _ in range(rounds):
+            progress = False
+            for region in _regions(tree):
+                if tree.covered[region].any():
+                    continue  # reached meanwhile by a front of this round
+                progress |= _slice_region(tree, run, region, flat)
+            if not progress:
+                break

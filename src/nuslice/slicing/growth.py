@@ -13,7 +13,12 @@ regions. Each region, the largest first, gets a new front:
   layer has no parent and is flagged ``support``.
 
 The new fronts grow like any other (they may split). Rounds repeat while they
-reach something new; whatever is still left is reported in ``unreached``.
+reach something new, at most :data:`MAX_ROUNDS`. What they leave (a region the
+grown fronts keep losing, each capping at once, as on a coil whose wire rises a
+few degrees) gets *flat* fronts on support: started like the support fronts above,
+their layers stay parallel to the base plane, ``layer_height`` apart, so they
+never turn away from what they climb; rounds of them repeat while they reach
+something new. Only what even they cannot reach is reported in ``unreached``.
 """
 
 from __future__ import annotations

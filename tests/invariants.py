@@ -278,6 +278,11 @@ def check_no_overlap(result, A: float) -> None:
     plane it rests on; each such point must not lie deeper than ``A / 4`` inside the
     slab of another layer ``j`` (between ``j``'s lower plane and its plane) at a place
     over ``j``'s loops. Quadratic in the layers: for fixtures, not for large parts.
+
+    A merge layer's points are moved back along its main parent's plane, and a merge
+    layer's slab is taken above that plane only: on a merge of fronts side by side
+    whose planes differ a lot (distorted_a's merge outside the window) this flags
+    points over the other parent. It is meant for a ring's or a U tube's crown.
     """
     layers = result.layers
     mids = []

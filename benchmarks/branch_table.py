@@ -27,7 +27,8 @@ DATA = Path(os.environ.get("NUSLICE_DATA", ROOT.parent / "shared" / "data"))
 MESHES = ["branches_16_closed_mid_res.stl", "branches_70_closed_low_res.stl", "AnkleBaseV1_original.obj",
           "distorted_v_closed_mid_res.stl", "distorted_a_closed_mid_res.stl"]
 DEFAULT = [*(str(DATA / m) for m in MESHES), "example:collector", "example:bent_pipe",
-           "fixture:y_branch", "fixture:arch", "fixture:inverted_y", "fixture:u_tube", "fixture:hanging_arm", "fixture:two_bodies"]
+           "fixture:y_branch", "fixture:arch", "fixture:inverted_y", "fixture:u_tube", "fixture:hanging_arm", "fixture:two_bodies",
+           "fixture:standing_ring", "fixture:beaded_coil"]
 MODES = (("uniform", {"strategy": "uniform"}), ("single", {"fronts": "single"}), ("branch-wise", {}))
 
 

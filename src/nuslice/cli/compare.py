@@ -7,7 +7,6 @@ as a table, CSV, JSON or Markdown.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -18,13 +17,10 @@ from pathlib import Path
 from ..io.layers_file import save_layers
 from ..io.outputs import check_output, file_set
 from ..metrics import compare, compare_names, load_part, parse_windows, plot_sweep, sweep
-from ..defaults import STRATEGY, STUDY_LAYER_HEIGHT, STUDY_MAX_FACTOR, STUDY_MIN_FACTOR, SUPPORT_ANGLE_DEG
-from ._common import CliError, add_base, add_limits, positive
+from ._common import CliError
 from .progress import count_bar
 
-__all__ = ["register", "emit_rows", "COMPARE_COLUMNS", "SWEEP_COLUMNS"]
-
-FORMATS = ("table", "csv", "json", "md")
+__all__ = ["emit_rows", "COMPARE_COLUMNS", "SWEEP_COLUMNS"]
 
 #: (key, header, format) of the columns printed by ``compare`` (json prints every key)
 COMPARE_COLUMNS = (
@@ -112,46 +108,6 @@ def _options(args) -> dict:
     if not (args.cusp > 0 and args.cusp == args.cusp):
         raise CliError(f"--cusp must be a positive number of mm, got {args.cusp}")
     return {"adaptive": {"cusp": args.cusp}}
-
-
-def _threshold(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an angle in degrees, got {text!r}") from None
-    if not (0.0 <= v <= 90.0):
-        raise argparse.ArgumentTypeError(f"the threshold is an angle between 0 and 90 degrees, got {text!r}")
-    return v
-
-
-def _common(p) -> None:
-    add_base(p)
-    p.add_argument("--format", choices=FORMATS, default="table", help="output format (default table)")
-    p.add_argument("--threshold", type=_threshold, default=SUPPORT_ANGLE_DEG, metavar="DEG", help=f"overhang needing support (default {SUPPORT_ANGLE_DEG:g})")
-    p.add_argument("--cusp", type=float, default=None, metavar="MM", help="cusp bound of the adaptive strategy (default half the layer height)")
-
-
-def register(subparsers) -> None:
-    """Add the ``compare`` and ``sweep`` sub-commands."""
-    p = subparsers.add_parser("compare", help="slice a part with every strategy and compare the quality metrics")
-    p.add_argument("input", help="mesh file, or example:bent_pipe / example:collector")
-    add_limits(p, required=False)
-    _common(p)
-    p.add_argument("--strategies", default=None, metavar="A,B", help="strategies to run (default: all)")
-    p.add_argument("--out", default=None, metavar="DIR", help="also write each strategy's layers file into DIR")
-    p.epilog = f"Limits default to --layer-height {STUDY_LAYER_HEIGHT:g} and [{STUDY_MIN_FACTOR:g}, {STUDY_MAX_FACTOR:g}] x the layer height."
-    p.set_defaults(func=cmd_compare)
-
-    p = subparsers.add_parser("sweep", help="slice a part under several thickness windows (the paper's Figure 11)")
-    p.add_argument("input", help="mesh file, or example:bent_pipe / example:collector")
-    p.add_argument("--limits", required=True, metavar="A:B,...", help="windows MIN:MAX, comma separated, e.g. 1:3,1.4:3,1.8:2.2")
-    p.add_argument("--layer-height", "-H", type=positive, default=STUDY_LAYER_HEIGHT, help=f"nominal layer height (default {STUDY_LAYER_HEIGHT:g})")
-    p.add_argument("--strategy", default=STRATEGY, help=f"strategy (default {STRATEGY})")
-    p.add_argument("--jobs", "-j", type=int, default=None, metavar="N", help="worker processes (default: CPUs)")
-    p.add_argument("--plot", default=None, metavar="PNG", help="also plot layers and mean cusp against the window")
-    _common(p)
-    # the window's bounds come from --limits here, not from -A/-B
-    p.set_defaults(func=cmd_sweep, flags={"min_thickness": "the window's MIN", "max_thickness": "the window's MAX"})
 
 
 def _stem(spec: str) -> str:

@@ -14,13 +14,11 @@ from ..io.atomic import atomic_write_text
 from ..io.outputs import check_output
 from ..io.export import FORMATS, KRL_RESERVED, LAYER_FORMATS, export_text, program_name
 from ..io.toolpaths_file import is_toolpaths_file, load_paths
-from ._common import CliError, positive, vec3
+from ._common import CliError
 from .export_layers import export_layers
 from .export_paths_file import export_path_file
 
-__all__ = ["register", "cmd_export", "default_export_path"]
-
-FORMAT_NAMES = ("krl", "rapid", "gcode", "csv", "printpoints")
+__all__ = ["cmd_export", "default_export_path"]
 
 
 def default_export_path(paths_file, fmt: str) -> Path:
@@ -33,41 +31,6 @@ def default_export_path(paths_file, fmt: str) -> Path:
             break
     suffix = ".printpoints.json" if fmt == "printpoints" else FORMATS[fmt][1]
     return p.with_name(name + suffix)
-
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "export",
-        help="write a robot program (KUKA KRL, ABB RAPID), 5-axis G-code, CSV or printpoints JSON from a toolpaths file, "
-        "or the layers of a layers file for Rhino (.3dm)",
-    )
-    p.add_argument("paths", metavar="PATHS.json", help="toolpaths file written by 'nuslice paths' (for --format 3dm: a toolpaths or a layers file)")
-    p.add_argument(
-        "--format",
-        "-f",
-        choices=(*FORMAT_NAMES, *LAYER_FORMATS),
-        required=True,
-        help="program format; 3dm: " + LAYER_FORMATS["3dm"][3],
-    )
-    p.add_argument("-o", "--output", default=None, help="file to write (default beside PATHS with the format's suffix; '-' for stdout)")
-    p.add_argument("--name", default=None, help="program / module name (default: the output file's stem)")
-    k = p.add_argument_group("KUKA KRL")
-    # format options default to None so that one given to another format is refused (see _OPTIONS)
-    k.add_argument("--base", type=int, default=None, metavar="N", help="BASE_DATA number (default 1)")
-    k.add_argument("--tool", type=int, default=None, metavar="N", help="TOOL_DATA number (default 1)")
-    k.add_argument("--arc-on", default=None, metavar="STMT", help="statement switching the arc on (default $OUT[1]=TRUE)")
-    k.add_argument("--arc-off", default=None, metavar="STMT", help="statement switching the arc off (default $OUT[1]=FALSE)")
-    r = p.add_argument_group("ABB RAPID")
-    r.add_argument("--tool-name", default=None, help="tooldata name (default tool0)")
-    r.add_argument("--wobj", default=None, help="work object name (default wobj0)")
-    r.add_argument("--arc-signal", default=None, help="digital output switched by SetDO (default doArcOn)")
-    g = p.add_argument_group("G-code")
-    g.add_argument("--rotary", choices=("ac",), default=None, help="write A C rotary axes of a table-table machine instead of I J K")
-    g.add_argument("--pivot", type=vec3, default=None, metavar="X,Y,Z", help="rotary table pivot in part coordinates (default 0,0,0; with --rotary)")
-    g.add_argument("--filament-diameter", type=positive, default=None, metavar="MM", help="for E (default: the wire diameter of the paths)")
-    g.add_argument("--on-command", default=None, metavar="CODE", help="code switching the arc/extruder on (e.g. M3)")
-    g.add_argument("--off-command", default=None, metavar="CODE", help="code switching it off (e.g. M5)")
-    p.set_defaults(func=cmd_export, flags={"filament_diameter": "--filament-diameter", "rotary": "--rotary", "fmt": "--format"})
 
 
 #: format -> {option dest: its default}; an option of one format given to another is an error

@@ -18,27 +18,17 @@ import traceback
 from pathlib import Path
 
 
-from .. import __version__, examples
+from .. import __version__
 from ..api import save_layers, slice_mesh
 from ..defaults import CHORD_TOL, STRATEGY
 from ..tolerances import CHORD_OF_LAYER
 from ..errors import NusliceError
-from ..io.export import write_export
-from ..io.cad import require_ocp, write_step
-from ..io.outputs import cancel, check_output, file_set, is_stdout
+from ..io.outputs import cancel, check_output, is_stdout
 from ..io.parts import load_part
-from ..io.toolpaths_file import file_sha256, save_paths
-from ..paths import plan_paths
-from ..paths.summary import solid_volume
 from ..slicing.budget import check_memory
 from ..slicing.params import make_params
 from ..strategies import get_strategy
-from ..viz.view3d import write_html
-from .compare import register as register_compare
-from .export import register as register_export
-from .paths import register as register_paths
-from .report import register as register_report
-from .view import register as register_view
+from .commands import handler, register as register_commands
 from ._common import EXIT_USAGE, PARAMETER_FLAGS, CliError, _Parser, add_base, add_limits, flags_for, positive, vec3
 from .progress import surface_bar
 from .signals import Terminated, exit_status, handled, received
@@ -94,8 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--part", default="bent_pipe", help="example part: bent_pipe or collector")
     p.add_argument("--cad", action="store_true", help="slice the bent pipe from its B-Rep (written as bent_pipe.step; needs nuslice[cad])")
     p.set_defaults(func=cmd_demo)
-    for register in (register_compare, register_report, register_view, register_paths, register_export):
-        register(sub)
+    register_commands(sub)  # their handlers' modules are imported when they run (cli.commands)
     # -q and -v work after the command too (nuslice slice ... -q)
     for p in sub.choices.values():
         p.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help="more log output on stderr")
@@ -148,29 +137,11 @@ def _slice_to_file(source, out: Path, *, quiet: bool, label: str, allow_open: bo
     return result
 
 
-def _demo_files(args, folder: Path, fs, out: Path):
-    """The demo's files, staged in ``fs``; the STEP file of ``--cad`` is the input, so it goes straight
-    into ``folder`` (its path is recorded in the layers file) and is removed again if the demo fails."""
-    source, step = f"example:{args.part}", None
-    try:
-        if args.cad:  # the B-Rep written as STEP, then sliced from that file like any user's part
-            step = check_output(folder / "bent_pipe.step", what="the demo's STEP file")
-            source = str(write_step(examples.brep("bent_pipe_brep"), step))
-        result = _slice_to_file(source, out, quiet=args.quiet, label=args.part, layer_height=2.0, min_thickness=1.0, max_thickness=3.0)
-        write_html(result, fs.path(f"{args.part}.view.html"), name=args.part)
-        # the default deposition paths and their KRL program, beside the layers file
-        tp = plan_paths(result, part_volume=solid_volume(result.mesh.triangles),
-                        source={"file": str(fs.final(out.name)), "sha256": file_sha256(out)})
-        save_paths(tp, fs.path(f"{args.part}.paths.json"))
-        write_export(tp, fs.path(f"{args.part}.src"), "krl", name=args.part)
-    except BaseException:
-        if step is not None:
-            step.unlink(missing_ok=True)
-        raise
-    return result, tp
-
-
 # ------------------------------------------------------------------ commands
+#: ``nuslice demo`` (:mod:`nuslice.cli.demo`, imported when it runs: the examples, paths, view and program writers)
+cmd_demo = handler("demo", "cmd_demo")
+
+
 def cmd_slice(args) -> int:
     out = check_output(args.output, inputs=[args.input], what="-o")
     result = _slice_to_file(
@@ -194,34 +165,6 @@ def cmd_slice(args) -> int:
     if not args.quiet:
         # with -o - the layers file is standard output: the summary goes to stderr
         print_summary(result, title=f"{Path(args.input).name} -> {out}", stderr=is_stdout(out))
-    return 0
-
-
-def cmd_demo(args) -> int:
-    examples.get(args.part)  # a clear error for an unknown part, before anything is written
-    if args.cad and args.part != "bent_pipe":
-        raise CliError(f"--cad: only the bent pipe exists as a B-Rep, not {args.part}")
-    if args.cad:
-        require_ocp("nuslice demo --cad")
-    folder = Path(args.output_dir)
-    if folder.exists() and not folder.is_dir():
-        raise CliError(f"-o {folder} is a file, not a folder")
-    # every file of the demo is written together, or none (io.outputs.file_set)
-    with file_set(folder) as fs:
-        out = fs.path(f"{args.part}.layers.json")
-        result, tp = _demo_files(args, folder, fs, out)
-    if args.cad:
-        print(f"B-Rep: {folder / 'bent_pipe.step'}")
-    if not args.quiet:
-        print_summary(result, title=f"demo: {args.part}, H=2 mm, [1, 3] mm")
-    print(f"layers file: {fs.final(out.name)}")
-    print(f"view: {fs.final(f'{args.part}.view.html')}")
-    if not args.quiet:
-        s = tp.summary
-        print(f"paths: {s['paths']} printing paths, {s['print_length_mm'] / 1000:.1f} m, est. {s['print_time_s'] / 60:.0f} min, "
-              f"deposited volume {100 * s['deposited_over_part']:.1f} % of the part's")
-    print(f"toolpaths file: {fs.final(f'{args.part}.paths.json')}")
-    print(f"krl: {fs.final(f'{args.part}.src')}")
     return 0
 
 

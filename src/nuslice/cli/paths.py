@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -17,89 +16,15 @@ from ..io.parts import mesh_for_layers, recorded_mesh_paths
 from ..io.toolpaths_file import dumps_paths, file_sha256, is_toolpaths_file, load_paths, save_paths
 from ..paths import plan_paths
 from ..paths.summary import solid_volume
-from ._common import CliError, beside, positive
+from ._common import CliError, beside
 from .progress import count_bar
 
-__all__ = ["register", "cmd_paths", "default_paths_path", "plan_from_file", "print_paths_summary", "report_paths"]
+__all__ = ["cmd_paths", "default_paths_path", "plan_from_file", "print_paths_summary", "report_paths"]
 
 
 def default_paths_path(layers_path) -> Path:
     """``part.layers.json`` -> ``part.paths.json`` beside it."""
     return beside(layers_path, ".paths.json")
-
-
-def _nonneg(text: str) -> float:
-    if text.strip() in ("0", "0.0"):
-        return 0.0
-    return positive(text)
-
-
-def _add_geometry(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("paths")
-    g.add_argument("--width", "-W", type=positive, default=6.0, metavar="MM", help="bead width W (default 6)")
-    g.add_argument("--perimeters", type=int, default=2, metavar="N", help="contour-parallel beads per region (default 2)")
-    g.add_argument("--infill", choices=("zigzag", "contour", "none"), default="zigzag", help="infill pattern (default zigzag)")
-    g.add_argument("--step-over", type=positive, default=None, metavar="MM", help="bead centre distance (default 0.738 W, the critical distance of Ding et al.'s tangent overlapping model; the flat-top model gives 2W/3)")
-    g.add_argument("--infill-angle", type=float, default=0.0, metavar="DEG", help="zigzag direction on even layers (default 0; odd layers +90)")
-    g.add_argument("--seam", choices=("aligned", "nearest", "rear"), default="aligned", help="where closed loops start (default aligned)")
-    g.add_argument("--point-spacing", type=positive, default=2.0, metavar="MM", help="largest distance between path points (default 2)")
-    g.add_argument("--lift", type=_nonneg, default=5.0, metavar="MM", help="travel lift along the layer normal (default 5)")
-    g.add_argument("--lead-angle", type=float, default=0.0, metavar="DEG", help="lead (+) / lag (-) tilt of the tool (default 0)")
-    g.add_argument("--work-angle", type=float, default=0.0, metavar="DEG", help="side tilt of the tool (default 0)")
-
-
-def _add_process(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("process")
-    g.add_argument("--model", choices=("continuity", "constant-speed", "linear"), default="continuity", help="process model (default continuity: v = v_nom h_nom / t)")
-    g.add_argument("--speed", type=positive, default=8.0, metavar="MM/S", help="nominal travel speed v_nom (default 8)")
-    g.add_argument("--height-nom", type=positive, default=None, metavar="MM", help="nominal layer height h_nom (default: the layers file's layer height)")
-    g.add_argument("--speed-min", type=positive, default=2.0, metavar="MM/S", help="slowest printing speed (default 2)")
-    g.add_argument("--speed-max", type=positive, default=20.0, metavar="MM/S", help="fastest printing speed (default 20)")
-    g.add_argument("--slope", type=float, default=None, metavar="MM/S/MM", help="linear model: speed change per mm of thickness (default -v_nom/h_nom)")
-    g.add_argument("--smooth", type=_nonneg, default=0.0, metavar="MM", help="moving-average window of the speed along paths (default 0: exact law)")
-    g.add_argument("--wire-diameter", type=positive, default=1.2, metavar="MM", help="wire or filament diameter (default 1.2)")
-    g.add_argument("--feed-unit", choices=("wire", "volume"), default="wire", help="feed as wire speed mm/s (default) or volume rate mm^3/s")
-    g.add_argument("--travel-speed", type=positive, default=50.0, metavar="MM/S", help="speed of travel moves (default 50)")
-    g.add_argument("--dwell-start", type=_nonneg, default=0.0, metavar="S", help="wait after arc on (default 0)")
-    g.add_argument("--dwell-end", type=_nonneg, default=0.0, metavar="S", help="wait before arc off (default 0)")
-    g.add_argument("--blend", type=_nonneg, default=1.0, metavar="MM", help="blend radius of printing points (default 1)")
-
-
-#: library parameter -> option of ``nuslice paths`` (for the one-line error messages)
-PATHS_FLAGS: dict[str, str] = {
-    "step_over": "--step-over",
-    "point_spacing": "--point-spacing",
-    "infill_angle": "--infill-angle",
-    "lead_angle": "--lead-angle",
-    "work_angle": "--work-angle",
-    "speed_nom": "--speed",
-    "height_nom": "--height-nom",
-    "speed_min": "--speed-min",
-    "speed_max": "--speed-max",
-    "wire_diameter": "--wire-diameter",
-    "feed_unit": "--feed-unit",
-    "travel_speed": "--travel-speed",
-    "dwell_start": "--dwell-start",
-    "dwell_end": "--dwell-end",
-    "perimeters=0": "--perimeters 0",
-    "infill='none'": "--infill none",
-    "mesh=": "--mesh",
-}
-
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "paths",
-        help="plan deposition paths and process parameters from a layers file",
-        description="Perimeters, infill, seams and travel moves for every layer, with per-point tool orientation, "
-        "thickness, speed and feed; written as a toolpaths file (docs/toolpaths-format.md).",
-    )
-    p.add_argument("layers", metavar="LAYERS.json", help="layers file written by 'nuslice slice'")
-    p.add_argument("-o", "--output", default=None, help="toolpaths file to write (default LAYERS with .paths.json; '-' for stdout)")
-    p.add_argument("--mesh", default=None, metavar="PATH", help="the part's mesh for the volume check (default: the layers file's input, if found)")
-    _add_geometry(p)
-    _add_process(p)
-    p.set_defaults(func=cmd_paths, flags=PATHS_FLAGS)
 
 
 def _process(args) -> dict:

@@ -20,12 +20,11 @@ from ..io.outputs import check_output, file_set, is_stdout
 from ..io.parts import recorded_mesh_paths
 from ..metrics import layer_metrics, mesh_for_layers, part_metrics
 from ..viz import write_report
-from ..defaults import SUPPORT_ANGLE_DEG
 from ._common import CliError, flags_for
-from .compare import COMPARE_COLUMNS, FORMATS, _threshold, emit_rows
+from .compare import COMPARE_COLUMNS, emit_rows
 from .paths import report_paths
 
-__all__ = ["register"]
+__all__ = ["cmd_report"]
 
 LAYER_COLUMNS = (
     ("index", "layer", "{}"),
@@ -37,18 +36,6 @@ LAYER_COLUMNS = (
     ("tilt_parent_deg", "tilt/parent °", "{:.2f}"),
     ("iterations", "it.", "{}"),
 )
-
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser("report", help="print the quality metrics of a layers file (or the path metrics of a toolpaths file)")
-    p.add_argument("layers", metavar="LAYERS.json", nargs="+", help="layers file(s) written by nuslice slice/compare, or toolpaths files written by nuslice paths")
-    p.add_argument("--mesh", default=None, metavar="PATH", help="the sliced mesh (default: the file named in the layers file)")
-    p.add_argument("--format", choices=FORMATS, default="table", help="output format (default table)")
-    p.add_argument("--threshold", type=_threshold, default=SUPPORT_ANGLE_DEG, metavar="DEG", help=f"overhang needing support (default {SUPPORT_ANGLE_DEG:g})")
-    p.add_argument("--per-layer", action="store_true", help="print one row per layer instead of the part summary")
-    p.add_argument("--html", default=None, metavar="PATH", help="also write the HTML report (3-D view, metrics, plots)")
-    p.add_argument("--png", default=None, metavar="DIR", help="also write the plots as PNG files into DIR")
-    p.set_defaults(func=cmd_report)
 
 
 def _layer_rows(result) -> list[dict]:

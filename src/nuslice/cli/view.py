@@ -13,34 +13,14 @@ from ..viz.paths_view import write_paths_html
 from ..io.outputs import check_output, is_stdout
 from ..io.parts import recorded_mesh_paths
 from ..viz.view3d import default_title_name, find_mesh, write_html
-from ..defaults import SUPPORT_ANGLE_DEG
 from ._common import CliError, beside, flags_for
 
-__all__ = ["register", "cmd_view", "default_view_path"]
+__all__ = ["cmd_view", "default_view_path"]
 
 
 def default_view_path(layers_path) -> Path:
     """``part.layers.json`` -> ``part.view.html`` (beside it); ``x.json`` -> ``x.view.html``."""
     return beside(layers_path, ".view.html")
-
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "view",
-        help="write an interactive 3-D view of a layers file (one offline HTML file)",
-        description=(
-            "Write one self-contained HTML file (no network needed) showing the part and every "
-            "layer's loops, coloured by local thickness, with a slider for the layers shown, "
-            "buttons to colour by tilt or iterations, and the facets needing support."
-        ),
-    )
-    p.add_argument("layers", help="layers file (JSON) written by 'nuslice slice'")
-    p.add_argument("-o", "--output", default=None, help="HTML file to write (default: LAYERS with .view.html)")
-    p.add_argument("--mesh", default=None, metavar="PATH", help="the part's mesh, or example:NAME (default: the layers file's input file, if unchanged)")
-    p.add_argument("--open", action="store_true", help="open the view in the web browser")
-    p.add_argument("--support-angle", type=float, default=SUPPORT_ANGLE_DEG, metavar="DEG", help=f"overhang above which facets need support (default {SUPPORT_ANGLE_DEG:g})")
-    p.add_argument("--colour", choices=("speed", "thickness", "feed"), default="speed", help="toolpaths files: colour the paths by (default speed)")
-    p.set_defaults(func=cmd_view)
 
 
 

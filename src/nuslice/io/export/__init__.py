@@ -38,6 +38,7 @@ from pathlib import Path
 from ...errors import ParameterError
 from ...paths.toolpaths import Toolpaths
 from ..atomic import atomic_write_text
+from ..export_tables import LAYER_FORMATS, PATH_FILE_FORMATS
 from ._fmt import KRL_RESERVED, RAPID_RESERVED, program_name
 from .csv import write_csv
 from .gcode import write_gcode
@@ -90,12 +91,6 @@ def write_export(tp: Toolpaths, path, fmt: str, **options) -> Path:
     return atomic_write_text(path, export_text(tp, fmt, **options))
 
 
-#: format name -> (module, function, file suffix, what it writes); the input is a layers file
-LAYER_FORMATS: dict[str, tuple[str, str, str, str]] = {
-    "3dm": ("nuslice.io.export.rhino", "write_layers_3dm", ".3dm", "Rhino .3dm: each layer's plane and loops on a Rhino layer of its own (of a toolpaths file: its paths and their per-point data)"),
-}
-
-
 def layer_writer(fmt: str):
     """The writer function of the layers format ``fmt``.
 
@@ -108,12 +103,6 @@ def layer_writer(fmt: str):
         raise ParameterError(f"fmt must be one of {', '.join(LAYER_FORMATS)}, got {fmt!r}")
     module, func, _, _ = LAYER_FORMATS[fmt]
     return getattr(importlib.import_module(module), func)
-
-
-#: format name -> (module, function, file suffix, what it writes); the input is a toolpaths file
-PATH_FILE_FORMATS: dict[str, tuple[str, str, str, str]] = {
-    "3dm": ("nuslice.io.export.rhino_paths", "write_paths_3dm", ".3dm", "Rhino .3dm: each path a polyline with its per-point data, on a Rhino layer per layer and kind"),
-}
 
 
 def path_file_writer(fmt: str):

@@ -12,6 +12,14 @@ faults and 0.61 -> 0.43 s of system time (means of 3 alternated runs; user time 
 same, 3.1 s), at 4M 172,000 -> 94,000 faults and 4.7 -> 3.8 s (one run each), for
 a peak resident memory 0.5 to 2 % higher.
 
+Blocks over 32 MiB come from the heap as well (``M_MMAP_MAX = 0``: no block gets
+an ``mmap`` of its own, which is unmapped when freed): the STL file's bytes, the
+(3m, 3) corners and the sort keys of vertex merging are freed early and their pages
+are reused by the later arrays instead of faulting in fresh ones. Measured on
+``nuslice slice`` of the 1M tube, 6 alternated runs each on a loaded machine:
+45,300 -> 40,100 page faults and 0.43 -> 0.16 s of system time (medians), the same
+peak memory (465-477 MB).
+
 The worker threads of :mod:`nuslice.parallel` allocate from the same heap as the
 main thread (one arena, ``M_ARENA_MAX = 1``): with a heap of its own per thread,
 which glibc gives by default, a freed block of one thread is not reused by the
@@ -34,17 +42,20 @@ __all__ = ["tune_allocator"]
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
+_M_MMAP_MAX = -4
 _M_ARENA_MAX = -8
 #: heaps (arenas) for all threads together
 ARENA_MAX = 1
 #: freed blocks up to this size stay in the heap (glibc's maximum on 64-bit systems)
 MMAP_THRESHOLD = 32 * 1024 * 1024
+#: blocks allocated with their own ``mmap`` (0: all from the heap, larger ones too, so that they are reused)
+MMAP_MAX = 0
 #: the free memory at the top of the heap kept before any is given back
 TRIM_THRESHOLD = 1024 * 1024 * 1024
 
 
 def tune_allocator() -> bool:
-    """Set glibc's ``mmap`` and ``trim`` thresholds and its arena count for this process; False where that is not possible."""
+    """Set glibc's ``mmap`` threshold and count, ``trim`` threshold and arena count for this process; False where that is not possible."""
     if not sys.platform.startswith("linux"):
         return False
     try:
@@ -54,4 +65,5 @@ def tune_allocator() -> bool:
     mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
     mallopt.restype = ctypes.c_int
     ok = bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    ok = bool(mallopt(_M_MMAP_MAX, MMAP_MAX)) and ok
     return bool(mallopt(_M_ARENA_MAX, ARENA_MAX)) and ok

@@ -52,3 +52,23 @@ def test_frame_moves_with_the_part_and_ignores_the_face_order():
         fm = part_frame(mm, R @ o + t, R @ n)
         assert np.abs(fm.axes - f0.axes @ R.T).max() < 1e-12
         assert np.abs(fm.to_local(mm.vertices) - local).max() < 1e-11 * m.scale
+
+
+def test_the_cheap_skew_has_the_sign_of_the_pow_sum():
+    """``_skew_sign`` (``x * x * x``, the ``pow`` sum only near zero) decides as ``exact_sum(a * x ** 3)``,
+    also on mirror-symmetric terms whose sum is rounding noise or exactly zero."""
+    from nuslice.slicing.frame import _skew_sign
+
+    rng = np.random.default_rng(9)
+    for trial in range(300):
+        x = rng.normal(size=int(rng.integers(1, 3000))) * 10 ** rng.uniform(-3, 3)
+        a = rng.uniform(0.1, 1, size=len(x))
+        if trial % 3 == 1:  # mirror images within rounding: a sum of rounding noise
+            x, a = np.concatenate([x, -x * (1 + rng.normal(size=len(x)) * 1e-15)]), np.concatenate([a, a])
+        elif trial % 3 == 2:  # exact mirror images: the sum is zero, the pow sum decides
+            x, a = np.concatenate([x, -x]), np.concatenate([a, a])
+        ref = exact_sum(a * x**3)
+        got = _skew_sign(x, a)
+        assert (got >= 0) == (ref >= 0), trial
+        if trial % 3 == 2:
+            assert got == ref  # (the pow sum itself: near zero, within its remainders)

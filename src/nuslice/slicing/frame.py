@@ -158,13 +158,35 @@ def _axis_angle(u: np.ndarray, v: np.ndarray, a: np.ndarray) -> float:
         # the sign (among the k images): the largest third moment along the axis, from the four
         # exact moments sum a u^i v^(3-i) (one evaluation per image, the same for a renumbered mesh)
         if k == 2:  # the two images are opposite: the skew changes sign
-            s3 = exact_sum(a * (u * math.cos(base) + v * math.sin(base)) ** 3)
-            return cands[0] if s3 >= 0 else cands[1]
+            return cands[0] if _skew_sign(u * math.cos(base) + v * math.sin(base), a) >= 0 else cands[1]
         m30, m21, m12, m03 = (exact_sum(a * u**i * v ** (3 - i)) for i in (3, 2, 1, 0))
         skew = [math.cos(t) ** 3 * m30 + 3 * math.cos(t) ** 2 * math.sin(t) * m21
                 + 3 * math.cos(t) * math.sin(t) ** 2 * m12 + math.sin(t) ** 3 * m03 for t in cands]
         return cands[int(np.argmax(skew))]
     return 0.0
+
+
+def _skew_sign(x: np.ndarray, a: np.ndarray) -> float:
+    """``exact_sum(a * x ** 3)`` where its sign is not certain, else a number of the same sign.
+
+    ``x * x * x`` is 50 times faster than ``x ** 3`` (numpy's ``pow``) on a million
+    faces. The two terms of a face differ by less than ``3 eps |a x^3|`` (two roundings
+    of the products against one unit in the last place of ``pow``, one rounding each
+    of the product with ``a``), so the two sums by less than ``3 eps sum |a x^3|`` plus
+    both exact sums' remainders (below ``k**3 max|a x^3| 2**-105`` each, :func:`exact_sum`):
+    beyond a margin of several times that the cheap sum has the sign of the other,
+    the same decision bit for bit; within it the ``pow`` sum is taken.
+    """
+    t = x * x
+    t *= x
+    t *= a
+    s = exact_sum(t)
+    np.abs(t, out=t)
+    k = float(len(t))
+    margin = 16.0 * np.finfo(np.float64).eps * float(t.sum()) + k**3 * float(t.max(initial=0.0)) * 2.0**-100 + k * 2.0**-1000
+    if abs(s) > margin:  # (a NaN fails this: the exact sum below decides, as before)
+        return s
+    return exact_sum(a * x**3)
 
 
 def part_frame(mesh: Mesh, origin: np.ndarray, normal: np.ndarray) -> PartFrame:

@@ -34,21 +34,28 @@ def ignore_late() -> None:
 
 
 def end(status: int) -> int:
-    """Return ``status`` for the interpreter to exit with; an interrupted run (130, 143) ends here at once.
+    """End the process with ``status`` once its streams are flushed, without the interpreter's teardown.
 
-    A ``KeyboardInterrupt`` that comes while an import runs code through ``exec`` of a
+    The command has returned: every ``finally`` ran, its outputs are in place and its
+    threads are idle. What the interpreter's shutdown would still do (finalise a
+    thousand modules, free every array one by one, join the idle worker threads) took
+    0.1 to 0.2 s after a slice of a million faces; ``os._exit`` skips it. Only when a
+    stream cannot be flushed (standard output a closed pipe) is the status returned,
+    for the interpreter to report the error at its exit as it always has.
+
+    An interrupted run (130, 143) ends here whatever its streams say: a
+    ``KeyboardInterrupt`` that comes while an import runs code through ``exec`` of a
     string (scipy's import does, through numpy's) can leave CPython 3.11 marking the
     interrupt as unhandled although the command line caught it: the interpreter then ends
     the process *by* SIGINT after its shutdown, status -2 instead of 130 (9 runs of 30 with
-    a SIGINT 0.5 to 0.6 s after the start of a slice, during scipy's import). The run has cleaned up
-    (every ``finally`` ran, its one line is printed), so the streams are flushed and the
-    process ends with the status it chose.
+    a SIGINT 0.5 to 0.6 s after the start of a slice, during scipy's import).
     """
-    if status in (128 + signal.SIGINT, 128 + signal.SIGTERM):
-        for stream in (sys.stdout, sys.stderr):
-            try:  # noqa: SIM105 (no contextlib: this module stays as cheap to import as it can)
+    interrupted = status in (128 + signal.SIGINT, 128 + signal.SIGTERM)
+    for stream in (sys.stdout, sys.stderr):
+        try:  # noqa: SIM105 (no contextlib: this module stays as cheap to import as it can)
+            if stream is not None:
                 stream.flush()
-            except (OSError, ValueError, AttributeError):
-                pass
-        os._exit(status)
-    return status
+        except (OSError, ValueError, AttributeError):
+            if not interrupted:
+                return status
+    os._exit(status)

@@ -190,3 +190,23 @@ def test_cross_and_nondegenerate_in_chunks_equal_the_whole(monkeypatch):
     c2, ok2 = prep.cross_and_nondegenerate(v, f)
     assert np.array_equal(c2.view(np.uint8), c.view(np.uint8)) and np.array_equal(ok2, ok)
     assert not ok2[:50].any()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_shell_count_is_scipys_component_count(seed):
+    """``shell_count`` (numpy hook and compress) counts the shells as ``shell_labels`` (scipy) does,
+    on closed and open meshes of several shells whose faces come in any order."""
+    from nuslice.geometry import Mesh
+    from nuslice.io.orientation import shell_count, shell_labels
+
+    rng = np.random.default_rng(seed)
+    parts = [trimesh.creation.icosphere(subdivisions=int(rng.integers(1, 4))) for _ in range(int(rng.integers(1, 5)))]
+    parts += [trimesh.creation.box(extents=(1, 2, 3)) for _ in range(int(rng.integers(0, 3)))]
+    for i, p in enumerate(parts):
+        p.apply_translation([3.0 * i, 0.0, 0.0])
+    tm = trimesh.util.concatenate(parts)
+    faces = tm.faces[rng.permutation(len(tm.faces))]
+    for f in (faces, faces[: len(faces) - 5]):  # closed, then open (holes: -1 neighbours)
+        mesh = Mesh(tm.vertices, f, closed=False)
+        assert shell_count(mesh) == shell_labels(mesh)[0]
+    assert shell_count(Mesh(tm.vertices, faces, closed=False)) == len(parts)

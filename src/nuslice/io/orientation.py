@@ -17,7 +17,7 @@ from ..errors import MeshError
 from ..geometry.booleans import union_shells
 from ..geometry.mesh import Mesh
 
-__all__ = ["orient", "check_solid", "face_signed_volumes", "shell_labels", "winding_flips"]
+__all__ = ["orient", "check_solid", "face_signed_volumes", "shell_count", "shell_labels", "winding_flips"]
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +95,40 @@ def face_signed_volumes(mesh: Mesh) -> np.ndarray:
     out += t0[:, 1] * c[:, 1]
     out += t0[:, 2] * c[:, 2]
     return out
+
+
+def shell_count(mesh: Mesh) -> int:
+    """The number of shells (:func:`shell_labels`' ``n``), with numpy alone.
+
+    Hook and compress: every face points to a face of its shell with a smaller id,
+    at first itself; each round hooks the larger of the two roots of every edge
+    between two trees onto the smaller, then follows the pointers until each points
+    to its root, and keeps only the edges still between two trees. Meshes with
+    their faces in a spatially coherent order (as exporters write them) need a few
+    rounds: the 1M bent tube 2 rounds, 0.07 s, its faces shuffled 7 rounds, 0.26 s.
+    scipy's import alone takes 0.2 to 0.3 s, and most parts have one shell (then
+    :func:`check_solid` needs no labels).
+    """
+    nb = mesh.face_neighbors
+    m = len(nb)
+    u = np.repeat(np.arange(m), nb.shape[1])
+    v = nb.ravel()
+    keep = (v >= 0) & (u != v)  # (an edge seen from either face: undirected, as the labels' weak components)
+    u, v = u[keep], v[keep]
+    parent = np.arange(m)
+    while len(u):
+        pu, pv = parent.take(u), parent.take(v)
+        apart = pu != pv
+        if not apart.any():
+            break
+        u, v, pu, pv = u[apart], v[apart], pu[apart], pv[apart]
+        np.minimum.at(parent, np.maximum(pu, pv), np.minimum(pu, pv))  # roots only: parent[x] <= x, no cycle
+        while True:
+            up = parent.take(parent)
+            if np.array_equal(up, parent):
+                break
+            parent = up
+    return int(np.count_nonzero(parent == np.arange(m)))
 
 
 def shell_labels(mesh: Mesh) -> tuple[int, np.ndarray]:
@@ -229,9 +263,9 @@ def check_solid(mesh: Mesh, six_v: np.ndarray | None = None, *, name: str = "mes
     """
     six_v = face_signed_volumes(mesh) if six_v is None else six_v
     _check_flat(mesh, six_v, name)
-    n, lab = shell_labels(mesh)
-    if n < 2:
+    if shell_count(mesh) < 2:  # (the common case, without scipy)
         return mesh
+    n, lab = shell_labels(mesh)
     vol = np.bincount(lab, weights=six_v, minlength=n) / 6.0
     solid = np.flatnonzero(vol > 0)
     if len(solid) < 2:

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..geometry.mesh import Mesh
-from ..parallel import MIN_ROWS, for_chunks, prefetch
+from ..parallel import for_chunks
 from .merging import MERGE_DIGITS, group_rows, merge_soup, merge_vertices
 from .orientation import check_solid, orient
 
@@ -66,9 +66,6 @@ MIN_EXTENT_MM = 1e-3
 MAX_COORD_MM = 1e9
 #: A face whose oriented bounding box has a side of at most this (mm) is degenerate (trimesh's ``tol.merge``).
 DEGENERATE_MM = 1e-8
-#: What the shells of stage 5 import (:func:`~nuslice.io.orientation.shell_labels`): a large mesh imports it
-#: on a second thread while its vertices are merged (0.17 s of a command's start on the benchmark machine).
-_SHELLS_MODULE = "scipy.sparse.csgraph"
 _CHUNK = 1 << 18  # rows per chunk: temporaries of a few MB, reused by the allocator
 
 
@@ -345,8 +342,6 @@ def prepare_arrays(vertices, faces, *, allow_open: bool = False, name: str = "me
     MeshError
         See the stages.
     """
-    if len(faces) >= MIN_ROWS:
-        prefetch(_SHELLS_MODULE)
     with np.errstate(all="ignore"):
         v, f = check_input(vertices, faces, name)
         v, f = merge_vertices(v, f)
@@ -377,8 +372,6 @@ def merge_checked_soup(triangles, name: str = "mesh") -> tuple[np.ndarray, np.nd
         raise MeshError(f"{name}: triangles must have shape (m, 3, 3), got {t.shape}")
     if len(t) == 0:
         raise MeshError(f"{name}: the mesh has no triangles")
-    if len(t) >= MIN_ROWS:
-        prefetch(_SHELLS_MODULE)
     with np.errstate(all="ignore"):
         # NaN, infinite or huge coordinates quantise to int64's minimum, so they group
         # only among themselves and the first of each group keeps its coordinates: the

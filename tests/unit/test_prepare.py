@@ -193,11 +193,14 @@ def test_cross_and_nondegenerate_in_chunks_equal_the_whole(monkeypatch):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_shell_count_is_scipys_component_count(seed):
-    """``shell_count`` (numpy hook and compress) counts the shells as ``shell_labels`` (scipy) does,
-    on closed and open meshes of several shells whose faces come in any order."""
+def test_shell_labels_are_scipys(seed):
+    """``shell_labels`` (numpy, :mod:`nuslice.geometry.graph`) gives scipy's count and labels (strong
+    components of a closed mesh, weak ones of an open one), shells of faces in any order."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
     from nuslice.geometry import Mesh
-    from nuslice.io.orientation import shell_count, shell_labels
+    from nuslice.io.orientation import shell_labels
 
     rng = np.random.default_rng(seed)
     parts = [trimesh.creation.icosphere(subdivisions=int(rng.integers(1, 4))) for _ in range(int(rng.integers(1, 5)))]
@@ -208,5 +211,11 @@ def test_shell_count_is_scipys_component_count(seed):
     faces = tm.faces[rng.permutation(len(tm.faces))]
     for f in (faces, faces[: len(faces) - 5]):  # closed, then open (holes: -1 neighbours)
         mesh = Mesh(tm.vertices, f, closed=False)
-        assert shell_count(mesh) == shell_labels(mesh)[0]
-    assert shell_count(Mesh(tm.vertices, faces, closed=False)) == len(parts)
+        nb = mesh.face_neighbors
+        ok = nb >= 0
+        indptr = np.concatenate([[0], np.cumsum(ok.sum(axis=1))])
+        g = csr_matrix((np.ones(int(ok.sum())), nb[ok], indptr), shape=(len(f), len(f)))
+        n, lab = connected_components(g, directed=True, connection="strong" if ok.all() else "weak")
+        got = shell_labels(mesh)
+        assert got[0] == n and np.array_equal(got[1], lab)
+    assert shell_labels(Mesh(tm.vertices, faces, closed=False))[0] == len(parts)

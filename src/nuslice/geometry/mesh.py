@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 from ..errors import MeshError
 from ..parallel import for_chunks
+from .graph import components
 from .index import FaceIndex
 from ..tolerances import DIV_EPS
 
@@ -463,9 +464,6 @@ def face_components(mesh: Mesh, faces: np.ndarray, *, positions: Callable[[np.nd
     labels : (k,) int
         Component of each face of ``faces``.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     k = len(faces)
     if k == 0:
         return 0, np.zeros(0, np.int64)
@@ -477,8 +475,7 @@ def face_components(mesh: Mesh, faces: np.ndarray, *, positions: Callable[[np.nd
         pos = positions(nb)
     inside = pos >= 0
     rows = np.repeat(np.arange(k), 3)[inside]
-    g = coo_matrix((np.ones(len(rows), np.int8), (rows, pos[inside])), shape=(k, k))
-    return connected_components(g, directed=False)
+    return components(rows, pos[inside], k)
 
 
 def shell_volumes(mesh: Mesh, labels: np.ndarray, n: int) -> np.ndarray:

@@ -15,9 +15,10 @@ import numpy as np
 
 from ..errors import MeshError
 from ..geometry.booleans import union_shells
+from ..geometry.graph import components
 from ..geometry.mesh import Mesh
 
-__all__ = ["orient", "check_solid", "face_signed_volumes", "shell_count", "shell_labels", "winding_flips"]
+__all__ = ["orient", "check_solid", "face_signed_volumes", "shell_labels", "winding_flips"]
 
 log = logging.getLogger(__name__)
 
@@ -60,9 +61,6 @@ def winding_flips(mesh: Mesh) -> tuple[np.ndarray, bool]:
     orientable : bool
         False when some set of faces cannot be made consistent (it is left as it is).
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     f = mesh.faces
     m = len(f)
     h1, h2 = _pairs(mesh)
@@ -71,8 +69,7 @@ def winding_flips(mesh: Mesh) -> tuple[np.ndarray, bool]:
     tb = np.where(same, fb + m, fb)  # a consistent pair joins equal orientations
     rows = np.concatenate([fa, fa + m])
     cols = np.concatenate([tb, np.where(same, fb, fb + m)])
-    g = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(2 * m, 2 * m))
-    _, lab = connected_components(g, directed=False)
+    _, lab = components(rows, cols, 2 * m)
     keep_lab, flip_lab = lab[:m], lab[m:]
     bad = keep_lab == flip_lab
     comp = np.minimum(keep_lab, flip_lab)
@@ -97,40 +94,6 @@ def face_signed_volumes(mesh: Mesh) -> np.ndarray:
     return out
 
 
-def shell_count(mesh: Mesh) -> int:
-    """The number of shells (:func:`shell_labels`' ``n``), with numpy alone.
-
-    Hook and compress: every face points to a face of its shell with a smaller id,
-    at first itself; each round hooks the larger of the two roots of every edge
-    between two trees onto the smaller, then follows the pointers until each points
-    to its root, and keeps only the edges still between two trees. Meshes with
-    their faces in a spatially coherent order (as exporters write them) need a few
-    rounds: the 1M bent tube 2 rounds, 0.07 s, its faces shuffled 7 rounds, 0.26 s.
-    scipy's import alone takes 0.2 to 0.3 s, and most parts have one shell (then
-    :func:`check_solid` needs no labels).
-    """
-    nb = mesh.face_neighbors
-    m = len(nb)
-    u = np.repeat(np.arange(m), nb.shape[1])
-    v = nb.ravel()
-    keep = (v >= 0) & (u != v)  # (an edge seen from either face: undirected, as the labels' weak components)
-    u, v = u[keep], v[keep]
-    parent = np.arange(m)
-    while len(u):
-        pu, pv = parent.take(u), parent.take(v)
-        apart = pu != pv
-        if not apart.any():
-            break
-        u, v, pu, pv = u[apart], v[apart], pu[apart], pv[apart]
-        np.minimum.at(parent, np.maximum(pu, pv), np.minimum(pu, pv))  # roots only: parent[x] <= x, no cycle
-        while True:
-            up = parent.take(parent)
-            if np.array_equal(up, parent):
-                break
-            parent = up
-    return int(np.count_nonzero(parent == np.arange(m)))
-
-
 def shell_labels(mesh: Mesh) -> tuple[int, np.ndarray]:
     """Connected sets of faces across shared edges.
 
@@ -140,23 +103,10 @@ def shell_labels(mesh: Mesh) -> tuple[int, np.ndarray]:
     labels : (m,) int
         Shell of every face.
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
     nb = mesh.face_neighbors
     m = len(nb)
-    it = np.int32 if 3 * m < 2**31 else np.int64
-    ok = nb >= 0
-    if ok.all():
-        indptr = np.arange(0, 3 * m + 1, 3, dtype=it)
-        indices = nb.ravel().astype(it)
-    else:
-        indptr = np.concatenate([[0], np.cumsum(ok.sum(axis=1))]).astype(it)
-        indices = nb[ok].astype(it)
-    g = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(m, m))  # float64: no conversion in csgraph
-    # on a closed mesh the neighbour relation is symmetric, so strong components are the shells;
-    # scipy finds them without the transpose its weak components need
-    return connected_components(g, directed=True, connection="strong" if ok.all() else "weak")
+    ok = nb >= 0  # (on an open mesh the edges of one face only: the components are undirected)
+    return components(np.repeat(np.arange(m), 3)[ok.ravel()], nb[ok], m)
 
 
 def _describe_open(mesh: Mesh) -> list[str]:
@@ -263,9 +213,9 @@ def check_solid(mesh: Mesh, six_v: np.ndarray | None = None, *, name: str = "mes
     """
     six_v = face_signed_volumes(mesh) if six_v is None else six_v
     _check_flat(mesh, six_v, name)
-    if shell_count(mesh) < 2:  # (the common case, without scipy)
-        return mesh
     n, lab = shell_labels(mesh)
+    if n < 2:
+        return mesh
     vol = np.bincount(lab, weights=six_v, minlength=n) / 6.0
     solid = np.flatnonzero(vol > 0)
     if len(solid) < 2:

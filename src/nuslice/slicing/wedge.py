@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry.graph import components
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane
@@ -43,24 +44,10 @@ def link_components(link: np.ndarray, pos: np.ndarray, k: int) -> tuple[int, np.
     -------
     n : int
     labels : (k,) int
-        As :func:`scipy.sparse.csgraph.connected_components` (undirected) gives them.
-
-    Notes
-    -----
-    The rows come sorted, so the graph is built as CSR directly (float64, the type
-    the graph routines use): no COO matrix and no conversions per call.
+        As :func:`scipy.sparse.csgraph.connected_components` (undirected) gives them (:func:`~nuslice.geometry.graph.components`).
     """
-    # scipy.sparse is imported here, not with the module: most runs never need it, and its import
-    # (about 0.1 s) is paid by every command's start (issue 9: lazy imports of scipy)
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    flat = link.ravel()
-    cols = pos.ravel()[flat].astype(np.int32, copy=False)
-    indptr = np.zeros(k + 1, np.int64)
-    np.cumsum(link.sum(axis=1), out=indptr[1:])
-    graph = csr_matrix((np.ones(len(cols)), cols, indptr.astype(np.int32, copy=False)), shape=(k, k))
-    return connected_components(graph, directed=False)
+    rows = np.repeat(np.arange(k), 3)[link.ravel()]
+    return components(rows, pos[link], k)
 
 
 def _segment_meets(a0, a1, b0, b1, pad: float) -> np.ndarray:

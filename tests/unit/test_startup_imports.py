@@ -79,3 +79,7 @@ def test_every_lazy_handler_names_a_function_of_its_module():
     for name, target in targets.items():
         if target is not None:
             assert callable(getattr(importlib.import_module(target[0]), target[1])), name
+    from nuslice.cli.commands import FORMAT_NAMES
+    from nuslice.io.export import FORMATS
+
+    assert FORMAT_NAMES == tuple(FORMATS)  # the parser's program formats are the writers' (without importing them)

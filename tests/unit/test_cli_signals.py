@@ -69,4 +69,21 @@ def test_an_interrupted_run_ends_with_its_status_and_flushed_streams(status):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == status and r.stdout == "partial output" and r.stderr == "one line"
     r = subprocess.run([sys.executable, "-c", "import sys; from nuslice.cli._early import end; sys.exit(end(3))"], timeout=60)
-    assert r.returncode == 3  # any other status is returned as it is
+    assert r.returncode == 3  # any other status too
+
+
+def test_a_finished_run_ends_without_the_teardown_unless_a_stream_cannot_be_flushed():
+    """``_early.end`` ends a finished run with ``os._exit`` once its streams are flushed (the
+    interpreter's teardown, here an ``atexit`` handler, is skipped); a stream that cannot be flushed
+    (standard output closed) returns the status to the interpreter, which exits as it always has."""
+    import subprocess
+    import sys
+
+    code = ("import atexit, sys\nfrom nuslice.cli._early import end\natexit.register(print, 'teardown')\n"
+            "print('output', end='')\nsys.exit(end(0))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert (r.returncode, r.stdout, r.stderr) == (0, "output", "")
+    code = ("import atexit, sys\nfrom nuslice.cli._early import end\natexit.register(print, 'teardown', file=sys.stderr)\n"
+            "sys.stdout.close()\nsys.exit(end(4))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 4 and "teardown" in r.stderr

@@ -1,15 +1,13 @@
 """Large elementwise work split over two threads (numpy releases the GIL in large array operations).
 
-Three helpers, used by the mesh preparation, the mesh caches and the part frame on
+Two helpers, used by the mesh preparation, the mesh caches and the part frame on
 large meshes:
 
 * :func:`for_chunks` runs ``fn(start, stop)`` over the chunks of a range of rows,
   the first half of the chunks on the calling thread and the second half on one
   worker thread, and returns the results in chunk order;
 * :class:`Background` runs one job on a second thread while the calling thread
-  does something else;
-* :func:`prefetch` imports a heavy module on a second thread before a large job
-  needs it.
+  does something else.
 
 The results are the same bit for bit as on one thread: only work whose value
 for a row does not depend on which other rows are computed with it is split
@@ -17,10 +15,10 @@ for a row does not depend on which other rows are computed with it is split
 caller combines in chunk order), so the split changes when a row is computed,
 never how.
 
-The first two are off (everything on the calling thread) for fewer than
+Both are off (everything on the calling thread) for fewer than
 :data:`MIN_ROWS` rows, on a machine with one usable core, inside a worker or
 background thread (no nested splits: a worker never waits for another), and with
-``NUSLICE_WORKERS=1`` in the environment (which turns :func:`prefetch` off too). A split while a :class:`Background`
+``NUSLICE_WORKERS=1`` in the environment. A split while a :class:`Background`
 job runs shares the two cores with it (the operating system interleaves them; no
 work is lost, and the split's second half goes on alone once the job is done).
 """
@@ -28,9 +26,7 @@ work is lost, and the split's second half goes on alone once the job is done).
 from __future__ import annotations
 
 import contextlib
-import importlib
 import os
-import sys
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -38,7 +34,7 @@ from typing import TypeVar
 
 import numpy as np
 
-__all__ = ["MIN_ROWS", "Background", "executor", "for_chunks", "prefetch", "workers"]
+__all__ = ["MIN_ROWS", "Background", "executor", "for_chunks", "workers"]
 
 T = TypeVar("T")
 
@@ -171,21 +167,3 @@ class Background:
         if self._error is not None:
             raise self._error
         return self._value
-
-
-def prefetch(module: str) -> None:
-    """Import ``module`` on a second thread (at once returns; nothing when it is imported already
-    or the machine has one usable core): a later import of it finds it done or waits for it.
-
-    For a heavy import that a large job needs later (``scipy.sparse.csgraph`` for the
-    shells of a mesh): its Python-level work overlaps the job's numpy work, which
-    releases the GIL. An error is left for the later import to raise.
-    """
-    if module in sys.modules or workers() < 2:
-        return
-
-    def load() -> None:
-        with contextlib.suppress(BaseException):  # (the import on the calling thread raises it again, where it is handled)
-            importlib.import_module(module)
-
-    threading.Thread(target=load, name="nuslice-import", daemon=True).start()

@@ -1,4 +1,4 @@
-"""``nuslice.geometry.graph.components``: scipy's connected components, count and labels, without scipy."""
+"""``nuslice.geometry.graph.components``: scipy's connected components without scipy; ``geometry.bounds.bounds_of``."""
 
 from __future__ import annotations
 
@@ -36,3 +36,18 @@ def test_components_of_long_chains_and_no_edges():
     count, lab = components(np.zeros(0, np.int64), np.zeros(0, np.int64), 5)
     assert count == 5 and np.array_equal(lab, np.arange(5))
     assert components(np.zeros(0, np.int64), np.zeros(0, np.int64), 0)[0] == 0
+
+
+def test_bounds_of_is_the_min_and_max_along_the_first_axis():
+    from nuslice.geometry.bounds import bounds_of
+
+    rng = np.random.default_rng(5)
+    for shape in ((1, 3), (7, 3), (100_003, 3), (50, 2)):
+        p = rng.normal(size=shape) * 10.0 ** rng.integers(-3, 4, size=shape)
+        p[rng.random(shape) < 0.1] = 0.0
+        got = bounds_of(p)
+        assert got.dtype == np.float64 and got.shape == (2, shape[1])
+        assert np.array_equal(got, np.array([p.min(axis=0), p.max(axis=0)]))
+    p = np.array([[0.0, -0.0, 1.0], [-0.0, 0.0, np.nan]])
+    got = bounds_of(p)
+    assert np.array_equal(got[:, :2], np.zeros((2, 2))) and np.isnan(got[:, 2]).all()  # zeros of either sign; a NaN propagates

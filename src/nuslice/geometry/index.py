@@ -32,13 +32,13 @@ import threading
 import numpy as np
 
 from ..parallel import MIN_ROWS, Background, for_chunks
+from .bounds import bounds_of
 from ..tolerances import CULL_RTOL, TINY_SPAN
 from .plane import Plane
 
 __all__ = ["FaceIndex", "build_caches", "face_index", "face_order", "morton_codes", "vertex_dots"]
 
-#: Faces per block: small enough that a plane's candidate set is tight, large
-#: enough that the per-query scan over the blocks stays negligible.
+#: Faces per block: small enough that a plane's candidate set is tight, large enough that the per-query scan over the blocks stays negligible.
 BLOCK_SIZE = 32
 #: Blocks per superblock (the coarse level tested first).
 SUPER_SIZE = 32
@@ -133,7 +133,7 @@ def face_order(vertices: np.ndarray, faces: np.ndarray, centroids: np.ndarray | 
     m = len(f)
     if m == 0:
         return np.zeros(0, np.int64)
-    lo, hi = v.min(axis=0), v.max(axis=0)
+    lo, hi = bounds_of(v)
     codes = np.empty(m, np.uint64)
     step = 1 << 20
     for s in range(0, m, step):  # in chunks: bounded temporaries on large meshes
@@ -202,7 +202,7 @@ class FaceIndex:
             self._last_padded = False
             self._freeze()
             return
-        lo, hi = v.min(axis=0), v.max(axis=0)
+        lo, hi = bounds_of(v)
         self.slack = float(CULL_RTOL * (np.linalg.norm(hi - lo) + np.abs(np.concatenate([lo, hi])).max()))
         nb = -(-m // B)
         perm = np.full(nb * B, -1, np.int64)

@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import MeshError
 from ..parallel import for_chunks
 from .graph import components
+from .bounds import bounds_of
 from .index import FaceIndex
 from ..tolerances import DIV_EPS
 
@@ -172,7 +173,7 @@ class Mesh:
         """(2, 3) float: minimum and maximum corner of the bounding box."""
         if len(self.vertices) == 0:
             return _ro(np.zeros((2, 3)))
-        return _ro(np.array([self.vertices.min(axis=0), self.vertices.max(axis=0)]))
+        return _ro(bounds_of(self.vertices))
 
     @cached_property
     def scale(self) -> float:

@@ -34,6 +34,7 @@ import sys
 import numpy as np
 
 from ..errors import MeshError
+from ..geometry.bounds import bounds_of
 from ..geometry.mesh import Mesh
 from ..parallel import for_chunks
 from .merging import MERGE_DIGITS, group_rows, merge_soup, merge_vertices
@@ -116,7 +117,7 @@ def _referenced_bounds(v: np.ndarray, f: np.ndarray) -> np.ndarray:
         w = v
     else:
         w = v[np.unique(f)]
-    return np.array([w.min(axis=0), w.max(axis=0)], dtype=np.float64)
+    return bounds_of(w)
 
 
 def _all_referenced(f: np.ndarray, n: int) -> bool:
@@ -379,7 +380,7 @@ def merge_checked_soup(triangles, name: str = "mesh") -> tuple[np.ndarray, np.nd
         v, f = merge_soup(t)
         if not np.isfinite(v).all():
             raise MeshError(f"{name}: the mesh has vertices with NaN or infinite coordinates")
-        bounds = np.array([v.min(axis=0), v.max(axis=0)])
+        bounds = bounds_of(v)
         if np.abs(bounds).max() > MAX_COORD_MM:  # the merge may have lumped far vertices: measure the input
             flat = t.reshape(-1, 3)
             parts = [np.asarray(flat[s : s + _CHUNK], np.float64) for s in range(0, len(flat), _CHUNK)]

@@ -42,21 +42,28 @@ def components(u: np.ndarray, v: np.ndarray, n: int) -> tuple[int, np.ndarray]:
     in an exporter's order) needs a few rounds: the shells of the 1M bent tube 2
     rounds, 0.07 s; its faces shuffled 7 rounds, 0.26 s.
     """
-    parent = np.arange(n)
-    u, v = np.asarray(u, np.int64), np.asarray(v, np.int64)
+    it = np.int32 if n < 2**31 else np.int64  # (half the memory of the edge lists: 4M faces have 12M)
+    parent = np.arange(n, dtype=it)
+    u, v = np.asarray(u).astype(it, copy=False), np.asarray(v).astype(it, copy=False)
     keep = u != v
-    u, v = u[keep], v[keep]
+    if not keep.all():
+        u, v = u[keep], v[keep]
+    del keep
+    pu, pv = u, v  # every node is its own root in the first round
     while len(u):
-        pu, pv = parent.take(u), parent.take(v)
         apart = pu != pv
         if not apart.any():
             break
-        u, v, pu, pv = u[apart], v[apart], pu[apart], pv[apart]
+        if not apart.all():
+            u, v, pu, pv = u[apart], v[apart], pu[apart], pv[apart]
+        del apart
         np.minimum.at(parent, np.maximum(pu, pv), np.minimum(pu, pv))  # onto roots only: parent[x] <= x, no cycle
+        del pu, pv
         while True:
             up = parent.take(parent)
             if np.array_equal(up, parent):
                 break
             parent = up
-    rank = np.cumsum(parent == np.arange(n)) - 1
+        pu, pv = parent.take(u), parent.take(v)
+    rank = np.cumsum(parent == np.arange(n, dtype=it), dtype=np.int64) - 1
     return (int(rank[-1]) + 1 if n else 0), rank.take(parent).astype(np.int32)

@@ -106,7 +106,10 @@ def shell_labels(mesh: Mesh) -> tuple[int, np.ndarray]:
     nb = mesh.face_neighbors
     m = len(nb)
     ok = nb >= 0  # (on an open mesh the edges of one face only: the components are undirected)
-    return components(np.repeat(np.arange(m), 3)[ok.ravel()], nb[ok], m)
+    it = np.int32 if m < 2**31 else np.int64
+    if ok.all():
+        return components(np.repeat(np.arange(m, dtype=it), 3), nb.ravel().astype(it), m)
+    return components(np.repeat(np.arange(m, dtype=it), 3)[ok.ravel()], nb[ok].astype(it), m)
 
 
 def _describe_open(mesh: Mesh) -> list[str]:

@@ -1,7 +1,8 @@
 """Paths over random layers: star-shaped outlines with a hole, in random tilted planes.
 
 For any such layer, every printing point lies on the layer's plane, inside its region and at least
-W/2 from the outline; the first perimeter is at W/2; bead footprints cover >= 98 % of the region;
+W/2 from the outline; the first perimeter is at W/2; bead footprints cover >= 98 % of what a bead
+of width W can reach (the region opened by W/2);
 the thickness is the parent-plane formula; speed x thickness is constant along each path; the
 deposited volume matches the layer's volume.
 """
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from nuslice.geometry.plane import Plane, plane_basis
@@ -54,6 +55,7 @@ def _layer_result(radii: list[float], hole: float, tilt: tuple[float, float], z:
     infill=st.sampled_from(["zigzag", "contour"]),
     perimeters=st.integers(1, 3),
 )
+@example(radii=[28.0] * 6, hole=4.0, tilt=(0.0, 0.0), z=2.0, infill="zigzag", perimeters=3)  # a gap between the hole's and the outline's third perimeters (96.5 % before the gap beads)
 def test_paths_over_random_layers(radii, hole, tilt, z, infill, perimeters):
     result = _layer_result(radii, hole, tilt, z)
     W = 4.0
@@ -82,6 +84,9 @@ def test_paths_over_random_layers(radii, hole, tilt, z, infill, perimeters):
         np.testing.assert_allclose(vt, vt[0], rtol=1e-12)
         beads.append(shapely.LineString(xy).buffer(W / 2))
     assert first_perimeters == 2  # round the outline and round the hole
-    cover = shapely.union_all(beads).intersection(region).area / region.area
+    # what a bead of width W can reach at all: the region opened by W / 2 (a round bead cannot fill
+    # the tip of a sharp corner); the beads cover nearly all of it, gaps between perimeters included
+    reach = region.buffer(-W / 2).buffer(W / 2)
+    cover = shapely.union_all(beads).intersection(reach).area / reach.area
     assert cover >= 0.98, cover
     assert abs(tp.summary["deposited_over_layers"] - 1) < 0.02, tp.summary["deposited_over_layers"]

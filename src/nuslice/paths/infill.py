@@ -14,7 +14,7 @@ from shapely.geometry import LineString, MultiLineString, Polygon
 
 from ..tolerances import DIRECTION_EPS
 
-__all__ = ["zigzag", "INFILL_PATTERNS"]
+__all__ = ["zigzag", "gap_lines", "INFILL_PATTERNS"]
 
 INFILL_PATTERNS = ("zigzag", "contour", "none")
 
@@ -89,3 +89,34 @@ def zigzag(centres: Polygon, step: float, angle_deg: float, *, max_link: float |
         pts = np.concatenate(chain)
         paths.append(_rot(pts, c, s))
     return paths
+
+
+def gap_lines(region, reach: float, covered, width: float, min_area: float) -> list[np.ndarray]:
+    """Centre lines for the gaps the perimeters and the infill leave in the middle of ``region``.
+
+    Where a region is a little wider than its perimeters but narrower than the first
+    infill bead needs (between a hole's perimeters and the outline's, say), neither
+    reaches its middle. ``reach`` is the distance from the outline the perimeters cover;
+    ``covered`` (a polygon or None) the area the infill beads cover. Each gap left,
+    ``region`` beyond ``reach`` less ``covered``, of area at least ``min_area``, gets
+    one straight bead centre line along its long axis (the long side of its minimum
+    rotated rectangle, through its centre), clipped to the gap grown by a quarter of
+    ``width``. Returns (k, 2) polylines in the region's frame; none when nothing is left.
+    """
+    band = region.buffer(-reach, quad_segs=4)
+    if band.is_empty:
+        return []
+    gaps = band if covered is None or covered.is_empty else band.difference(covered)
+    out = []
+    for g in getattr(gaps, "geoms", [gaps]):
+        if g.geom_type != "Polygon" or g.area < min_area:
+            continue
+        r = np.asarray(g.minimum_rotated_rectangle.exterior.coords)[:4]
+        e = np.diff(np.vstack([r, r[:1]]), axis=0)
+        k = int(np.argmax(np.hypot(e[:, 0], e[:, 1])))
+        c, d = r.mean(axis=0), e[k]
+        piece = LineString([c - d, c + d]).intersection(g.buffer(width / 4, quad_segs=4))
+        parts = [q for q in getattr(piece, "geoms", [piece]) if q.geom_type == "LineString" and q.length > 0]
+        if parts:
+            out.append(np.asarray(max(parts, key=lambda q: q.length).coords))
+    return out

@@ -13,7 +13,7 @@ from ..errors import ParameterError
 from ..tolerances import PATH_SIMPLIFY_RTOL, SHARE_RTOL
 from .beads import critical_centre_distance
 from .frames import LayerFrame, from_plane, layer_frames, path_tangents, tool_quaternions
-from .infill import INFILL_PATTERNS, zigzag
+from .infill import INFILL_PATTERNS, gap_lines, zigzag
 from .outline import layer_regions, offset_rings, open_polylines
 from .process import ProcessParams, apply_process, make_process
 from .resample import SEAM_MODES, arc_length, densify, ragged, roll_closed, seam_index
@@ -115,17 +115,29 @@ def _region_pieces(region, pos: int, o: PathOptions) -> list[_Piece]:
     centres = None if o.infill == "none" else region.buffer(-start, quad_segs=4)
     no_infill = centres is None or centres.is_empty
     pieces = _ring_pieces(region, W / 2 + s * np.arange(N), PERIMETER, no_infill, True, o)
-    if no_infill:
-        return pieces
+    if no_infill:  # no room for infill: the middle the perimeters miss, if any, gets gap beads
+        return pieces if centres is None else pieces + [_Piece(INFILL, False, ln, s) for ln in _gaps(region, centres, o)]
     if o.infill == "zigzag":
         angle = o.infill_angle + 90.0 * (pos % 2)
         lines = [ln for ln in zigzag(centres, s, angle, tol=PATH_SIMPLIFY_RTOL * W) if len(ln) >= 2]
         if pos % 2:
             lines = [ln[::-1] for ln in lines[::-1]]
+        lines += _gaps(region, centres, o)
         w = _share(region, 0.0 if N == 0 else start - s / 2, None, _ring_length(lines), o)
         return pieces + [_Piece(INFILL, False, ln, w) for ln in lines]
     k = int(np.ceil(_depth(centres) / s)) + 1
-    return pieces + _ring_pieces(region, start + s * np.arange(k), INFILL, True, N == 0, o)
+    gaps = [_Piece(INFILL, False, ln, s) for ln in _gaps(region, centres, o)]
+    return pieces + _ring_pieces(region, start + s * np.arange(k), INFILL, True, N == 0, o) + gaps
+
+
+def _gaps(region, centres, o: PathOptions) -> list[np.ndarray]:
+    """Centre lines for the middle of a region the perimeters and the infill both miss (:func:`~nuslice.paths.infill.gap_lines`)."""
+    W, s, N = o.width, o.step_over, o.perimeters
+    if N == 0:
+        return []
+    reach = W + (N - 1) * s  # the perimeters' beads cover this far from the outline
+    covered = centres.buffer(W / 2, quad_segs=4) if not centres.is_empty else None
+    return gap_lines(region, reach - 1e-6 * W, covered, W, min_area=0.25 * W * W)
 
 
 def _balance(pieces: list[_Piece], area: float, o: PathOptions) -> float:

@@ -76,7 +76,7 @@ def test_the_trials_leave_nothing_behind(runs):
 
     def no_trials(tree, front, stepper, candidates):
         if candidates and candidates[0].name == "plate" and front.top.index is None:
-            return [Candidate("ahead", lookahead._axis(tree, front), H), *candidates]
+            return [lookahead._ahead(tree, front, lookahead._axis(tree, front)), *candidates]
         return candidates
 
     saved = engine.first_layer
@@ -108,6 +108,7 @@ def test_the_two_plans_are_compared_over_as_many_layers(monkeypatch, plate, tilt
     plans = iter([plate, tilted])
     monkeypatch.setattr(lookahead, "_axis", lambda tree, front: np.array([0.0, 0.6, 0.8]))
     monkeypatch.setattr(lookahead, "_try", lambda *a, **k: next(plans))
+    monkeypatch.setattr(lookahead, "_ahead", lambda tree, front, axis: Candidate("ahead", axis, 2.0))
 
     class _Tree:
         _first_forced = None

@@ -96,7 +96,7 @@ class _Tree:
 
 
 def test_the_judge_decides_and_a_lost_plan_is_abandoned(monkeypatch):
-    monkeypatch.setattr(plans, "plate_heights", lambda params: [2.5, 3.0])
+    monkeypatch.setattr(plans, "other_plans", lambda params: [2.5, 3.0])  # (plans are opaque to best_result)
     monkeypatch.setattr(plans, "overhanging", lambda tree: 10.0 if tree.h is None else 5.0)
     verdicts = {None: (100.0, 0.5, 0, 0.0), 2.5: (80.0, 0.6, 0, 0.0), 3.0: (70.0, 0.5, 0, 0.0)}
     built = []

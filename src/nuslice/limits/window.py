@@ -16,7 +16,7 @@ import numpy as np
 from ..geometry.plane import Plane, rotate
 from ..tolerances import AXIS_EPS, DIV_EPS
 
-__all__ = ["Window", "local_thickness", "correct"]
+__all__ = ["Window", "local_thickness", "correct", "within_turn"]
 
 
 @dataclass(frozen=True)
@@ -110,3 +110,23 @@ def correct(trial: Plane, points: np.ndarray, previous: Plane, window: Window) -
     else:
         d = rotate(trial.normal, xa, angle)
     return Plane(trial.origin, d), "rotate"
+
+
+def within_turn(axis: np.ndarray, points: np.ndarray, normal: np.ndarray, window: Window, *, turns: float = 1.0) -> np.ndarray:
+    """``axis`` (3,) turned back towards ``normal`` (3,) to the most one layer can turn over loops through ``points`` (k, 3).
+
+    A plane tilted by ``a`` from ``normal`` over loops ``s`` wide along the tilt spans
+    ``s tan(a)`` of thickness, so within the window it tilts at most ``atan((max_thickness
+    - min_thickness) / s)``. Proposing more makes the trial plane run far beyond the foot
+    (distorted_a's leg leaning 44 deg: the trial plane's kept loops lay 90 to 130 mm above
+    the plate), and the correction, measured on those loops, turned it back to 1.6 deg.
+    """
+    side = axis - float(axis @ normal) * normal
+    s = float(np.linalg.norm(side))
+    if s < AXIS_EPS or len(points) < 2:
+        return axis
+    span = float(np.ptp(points @ (side / s)))
+    most = min(turns * float(np.arctan2(window.width, max(span, DIV_EPS))), 0.5 * np.pi)
+    if float(np.arctan2(s, float(axis @ normal))) <= most:
+        return axis
+    return np.cos(most) * normal + np.sin(most) * side / s

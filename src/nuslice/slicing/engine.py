@@ -50,7 +50,7 @@ from .marks import FaceMarks, FreshMask
 from .rings import came_round
 from .merge import resolve_waiting, try_merge
 from .params import SliceParams, make_params
-from .plans import best_result, first_progress
+from .plans import best_result, first_progress, trial_direction
 from .step import Candidate, GaussFitStepper, StepContext, Stepper
 
 __all__ = ["slice_prepared", "Candidate", "GaussFitStepper", "SliceParams", "StepContext", "Stepper", "make_params", "FRONTS", "UNREACHED"]
@@ -80,7 +80,7 @@ class Tree:
         self.eps = SECTION_EPS * mesh.scale
         self.scratch = FaceScratch(mesh.n_faces)  # the run's scratch arrays, not the frozen mesh's
         self._first_forced = None  # the candidate a look-ahead trial forces (slicing.lookahead)
-        self.plate_height, self.foot_tried, self.check = params.layer_height, False, None  # a plan's plate layer and watch (slicing.plans)
+        self.plate_height, self.turn_limited, self.foot_tried, self.check = params.layer_height, False, False, None  # a plan's (slicing.plans)
         self.win = params.window
         self.base = Plane(params.base_origin, params.base_normal)
         self.total_area = float(mesh.face_areas.sum())
@@ -184,9 +184,7 @@ class Tree:
             front=front.id,
             parents=() if below.index is None else (below.index,),
             plane=top.plane,
-            sec=cut.sec,
-            hole=cut.hole,
-            region=cut.region,
+            sec=cut.sec, hole=cut.hole, region=cut.region,
             thickness=below.plane.signed_distance(cut.sec.points),
             iterations=iterations,
             kind=kind,
@@ -242,7 +240,8 @@ class Tree:
             candidates = first_layer(self, front, stepper, candidates)  # a foot's first layer: the better plan ahead
         spent = 0
         for cand in candidates:
-            trial = Plane(top.plane.origin + cand.height * cand.direction, cand.direction)
+            d = trial_direction(self, cand, top)  # (a plan may limit its turn: slicing.plans)
+            trial = Plane(top.plane.origin + cand.height * d, d)
             it = 0
             while (cut := self.cut(trial, top, front)) is not None:
                 z = top.plane.signed_distance(cut.sec.points)
@@ -453,11 +452,11 @@ def slice_prepared(
     t0 = time.perf_counter()
     stepper = stepper or GaussFitStepper()
 
-    def build(plate_height: float | None = None, watch=None) -> Tree:
+    def build(plan: tuple[float, bool] | None = None, watch=None) -> Tree:
         tree = Tree(mesh, params, progress, branch=fronts == "branch")
         tree.unreached_mode, tree.stepper, tree.progress = unreached, stepper, first_progress(tree, progress, judge)
-        if plate_height is not None:  # an other plan's plate layer, its growth watched (slicing.plans)
-            tree.plate_height, (tree.check, tree.progress) = plate_height, watch(tree)
+        if plan is not None:  # an other plan's plate layer and turns, its growth watched (slicing.plans)
+            (tree.plate_height, tree.turn_limited), (tree.check, tree.progress) = plan, watch(tree)
         grow(tree, stepper)
         if fronts == "branch" and unreached == "slice":
             slice_unreached(tree, lambda: grow(tree, stepper))

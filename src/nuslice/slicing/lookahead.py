@@ -23,14 +23,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import SUPPORT_ANGLE_DEG
-from ..tolerances import AXIS_EPS, DIV_EPS, FIT_RCOND
 from ..geometry.plane import Plane
 from ..geometry.section import section
+from ..limits import within_turn
+from ..tolerances import AXIS_EPS, FIT_RCOND
 from .connectivity import band_components
 from .fronts import FrontRun, split_groups
 from .step import Candidate
 
-__all__ = ["first_layer", "within_turn", "LOOK_LAYERS"]
+__all__ = ["first_layer", "LOOK_LAYERS"]
 
 #: Layers each plan is grown for before they are compared.
 LOOK_LAYERS = 15
@@ -66,39 +67,19 @@ def first_layer(tree, front: FrontRun, stepper, candidates: list[Candidate]) -> 
     return [ahead, *candidates] if tilted[n - 1] < (1 - MIN_GAIN) * plate[n - 1] else candidates
 
 
-def within_turn(axis: np.ndarray, points: np.ndarray, normal: np.ndarray, params) -> np.ndarray:
-    """``axis`` (3,) turned back towards ``normal`` (3,) to the most one layer can turn over loops through ``points`` (k, 3).
-
-    A plane tilted by ``a`` from ``normal`` over loops ``s`` wide along the tilt spans
-    ``s tan(a)`` of thickness, so within the window it tilts at most ``atan((max_thickness
-    - min_thickness) / s)``. Proposing more makes the trial plane run far beyond the foot
-    (distorted_a's leg leaning 44 deg: the trial plane's kept loops lay 90 to 130 mm above
-    the plate), and the correction, measured on those loops, turned it back to 1.6 deg.
-    """
-    side = axis - float(axis @ normal) * normal
-    s = float(np.linalg.norm(side))
-    if s < AXIS_EPS or len(points) < 2:
-        return axis
-    span = float(np.ptp(points @ (side / s)))
-    most = float(np.arctan2(params.max_thickness - params.min_thickness, max(span, DIV_EPS)))
-    if float(np.arctan2(s, float(axis @ normal))) <= most:
-        return axis
-    return np.cos(most) * normal + np.sin(most) * side / s
-
-
 def _ahead(tree, front: FrontRun, axis: np.ndarray) -> Candidate:
     """The tilted plan's first plane: towards ``axis`` as far as one layer turns, ``layer_height`` above the foot.
 
     The plane passes through the centroid of the foot's section ``layer_height`` above
     the plate (the plate layer's loops; a plate top's origin need not lie at its foot
-    when several feet stand on the plate), tilted by at most :func:`within_turn` over them.
+    when several feet stand on the plate), tilted by at most :func:`~nuslice.limits.within_turn` over them.
     """
     top, h = front.top, tree.params.layer_height
     n = top.plane.normal
     pts = section(tree.mesh, Plane(top.plane.origin + h * n, n), faces=np.unique(top.seeds)).points
     if len(pts) < 2:
         return Candidate("ahead", axis, h)
-    d = within_turn(axis, pts, n, tree.params)
+    d = within_turn(axis, pts, n, tree.params.window)
     return Candidate("ahead", d, float((pts.mean(axis=0) - top.plane.origin) @ d))
 
 

@@ -12,7 +12,13 @@ caller's ``judge`` (the metrics; slicing does not import them):
 * the default plan (plate layers ``layer_height`` thick) first; only when some root
   front's foot had something to save (:func:`nuslice.slicing.lookahead.first_layer`
   tried its plans there) are the others tried, each a whole tree grown again;
-* plate layers ``(layer_height + max_thickness) / 2`` and ``max_thickness`` thick.
+* plate layers ``(layer_height + max_thickness) / 2`` and ``max_thickness`` thick;
+* the same three plate layers with each trial plane turned back to at most one
+  layer's turn over the loops it is laid on (:func:`nuslice.limits.within_turn`)
+  before it is corrected. A Gauss fit or a steering target far from a front's normal
+  otherwise makes the trial plane cut the part far from the front (distorted_a: 60 to
+  130 mm above its loops), and the paper's rotation, measured on those loops, is not
+  the one the window needs. Neither is better everywhere: the tree above changes.
 
 A plan replaces the best one only when ``judge`` finds it no worse in anything
 (:func:`beats`): less support (by at least ``MIN_GAIN`` of it), no higher mean cusp,
@@ -31,9 +37,10 @@ from collections.abc import Callable
 import numpy as np
 
 from ..defaults import SUPPORT_ANGLE_DEG
+from ..limits import within_turn
 from ..tolerances import CAP_RTOL
 
-__all__ = ["beats", "best_result", "first_progress", "plate_heights", "MIN_GAIN"]
+__all__ = ["beats", "best_result", "first_progress", "other_plans", "plate_heights", "trial_direction", "MIN_GAIN"]
 
 #: An other plan wins only when it saves at least this fraction of the best one's support.
 MIN_GAIN = 0.02
@@ -58,6 +65,25 @@ def plate_heights(params) -> list[float]:
     return [0.5 * (h + b), b]
 
 
+def other_plans(params) -> list[tuple[float, bool]]:
+    """The other plans, tried in this order: ``(plate layer thickness, trial turns limited)``.
+
+    The thicker plate layers first, then all three plate layers with the turns limited
+    (none when the window has no width: nothing to limit, nothing thicker).
+    """
+    heights = plate_heights(params)
+    if not heights:
+        return []
+    return [(h, False) for h in heights] + [(h, True) for h in (params.layer_height, *heights)]
+
+
+def trial_direction(tree, cand, top) -> np.ndarray:
+    """(3,) float: the direction of ``cand``'s trial plane on ``top``, limited to one layer's turn in a limited plan."""
+    if tree.turn_limited and cand.correctable and len(top.samples) > 1:
+        return within_turn(cand.direction, top.samples, top.plane.normal, tree.win)
+    return cand.direction
+
+
 def overhanging(tree) -> float:
     """Area (mm^2) of the faces the tree's layers reached first that overhang their layer (those on the plate: 0)."""
     sin = np.sin(np.radians(SUPPORT_ANGLE_DEG))
@@ -77,7 +103,7 @@ def first_progress(tree, progress: Callable | None, judge: Callable | None) -> C
     had something to save: set at its first layer), so that the bar runs once over all plans."""
     if progress is None or judge is None:
         return progress
-    n = 1 + len(plate_heights(tree.params))
+    n = 1 + len(other_plans(tree.params))
     return lambda fraction, count: progress(fraction / n if tree.foot_tried else fraction, count)
 
 
@@ -117,8 +143,8 @@ def _watch(limit: float, progress: Callable | None, i: int, n: int) -> Callable:
 def best_result(first, build: Callable, finish: Callable, judge: Callable, progress: Callable | None = None):
     """The result of the best plan: ``first`` (the default plan's grown tree) or another one.
 
-    ``build(plate_height, watch)`` grows a new tree whose plate layers are
-    ``plate_height`` thick, ``watch(tree)`` giving its ``(check, progress)`` callbacks;
+    ``build(plan, watch)`` grows a new tree with ``plan`` (:func:`other_plans`: its plate layers'
+    thickness and whether its turns are limited), ``watch(tree)`` giving its ``(check, progress)`` callbacks;
     ``finish(tree)`` makes its result; ``judge(result)`` its :data:`Verdict`.
     ``progress(fraction, count)``, the caller's: plan ``i`` of ``n`` runs from
     ``i / n`` to ``(i + 1) / n`` (an abandoned one jumps to its end), and 1.0 ends it.
@@ -127,10 +153,10 @@ def best_result(first, build: Callable, finish: Callable, judge: Callable, progr
     verdict = judge(best)
     # the tree's own count is below the metrics' (a face's layer differs, the plate's slab): scaled by the first plan's
     ratio = overhanging(first) / verdict[0] if verdict[0] > 0 else 1.0
-    heights = plate_heights(first.params)
-    for i, h in enumerate(heights, start=1):
+    others = other_plans(first.params)
+    for i, plan in enumerate(others, start=1):
         try:
-            tree = build(h, _watch(ratio * (1 - MIN_GAIN) * verdict[0], progress, i, 1 + len(heights)))
+            tree = build(plan, _watch(ratio * (1 - MIN_GAIN) * verdict[0], progress, i, 1 + len(others)))
         except _OverBudget:
             continue
         tree.progress = None  # (finish would report this plan's end as the whole run's)

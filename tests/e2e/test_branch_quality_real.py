@@ -24,12 +24,13 @@ ROOT = Path(__file__).resolve().parents[2]
 A, H, B = 1.0, 2.0, 3.0
 DATA = Path(os.environ["NUSLICE_DATA"]) if os.environ.get("NUSLICE_DATA") else ROOT.parent / "shared" / "data"
 #: name -> (largest support ratio to flat, largest cusp ratio to flat): measured 0.72 / 0.63
-#: (0.99 / 0.65 before the plate plans of slicing/plans.py), 0.28 / 0.58 (0.34 / 0.58 before its
-#: feet's first layers looked ahead) and 0.30 / 0.92 (0.32 / 0.94 before the plate plans)
-#: (docs/results.md), plus a margin
+#: (0.99 / 0.65 before the plate plans of slicing/plans.py), 0.21 / 0.54 (0.28 / 0.58 before its
+#: tilted first layers were laid on their own feet and the plans with limited turns, 0.34 / 0.58
+#: before its feet's first layers looked ahead: the issue's targets, 0.25 / 0.60, are met) and
+#: 0.30 / 0.92 (0.32 / 0.94 before the plate plans) (docs/results.md), plus a margin
 LIMITS = {
     "distorted_v_closed_mid_res.stl": (0.75, 0.65),
-    "distorted_a_closed_mid_res.stl": (0.30, 0.60),
+    "distorted_a_closed_mid_res.stl": (0.25, 0.60),
     "AnkleBaseV1_original.obj": (0.32, 0.94),
 }
 _cache: dict = {}

@@ -5,7 +5,7 @@ import pytest
 
 from nuslice.directions import fit_direction
 from nuslice.geometry.plane import Plane, rotate
-from nuslice.limits import Window, correct
+from nuslice.limits import Window, correct, within_turn
 
 
 def ring(axis, half_angle_deg=90.0, n=64):
@@ -85,3 +85,21 @@ def test_vanishing_axis_translates():
     pts = np.array([[0, 0, 2.5], [5, 0, 2.5]])
     new, action = correct(Plane([0, 0, 2.5], [0, 0, 1]), pts, prev, w)
     assert action == "translate" and new.origin[2] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("tilt, span", [(40.0, 20.0), (80.0, 5.0), (3.0, 20.0), (170.0, 20.0)])
+def test_within_turn_is_the_most_one_layer_turns_over_the_loops(tilt, span):
+    # loops `span` wide along x; a plane tilted by a over them spans span * tan(a) of thickness,
+    # so the window [1, 3] allows atan(2 / span); a direction within it is kept as it is
+    n = np.array([0.0, 0.0, 1.0])
+    a = np.radians(tilt)
+    axis = np.array([np.sin(a), 0.0, np.cos(a)])
+    pts = np.array([[0.0, 0.0, 0.0], [span, 0.0, 0.0], [0.5 * span, 3.0, 0.0]])
+    d = within_turn(axis, pts, n, Window(1.0, 3.0, 1e-6))
+    most = np.degrees(np.arctan2(2.0, span))
+    got = np.degrees(np.arccos(d @ n))
+    assert np.linalg.norm(d) == pytest.approx(1.0) and abs(d[1]) < 1e-12 and d[0] > 0  # turned in the same plane, same side
+    assert got == pytest.approx(min(tilt, most), abs=1e-9)
+    # the plane through the loops' centre at that tilt keeps their thickness spread inside the window
+    z = (pts - pts.mean(axis=0)) @ np.array([-d[0], 0.0, 0.0]) / d[2] + 2.0
+    assert np.ptp(z) <= 2.0 + 1e-9

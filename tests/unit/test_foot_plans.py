@@ -12,14 +12,19 @@ plate layer ``layer_height`` thick) 101 units, above z = 3 (``max_thickness`` th
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
+import numpy as np
 import pytest
 
 import nuslice
 from fixtures import parts as P
 from fixtures.variants import three_runs
 from invariants import check_result
+from nuslice.geometry.plane import Plane
 from nuslice.metrics import part_metrics
 from nuslice.slicing import plans
+from nuslice.slicing.step import Candidate
 
 A, H, B = 1.0, 2.0, 3.0
 
@@ -81,6 +86,22 @@ def test_the_other_plate_layers():
     p = nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=B)
     assert plans.plate_heights(p) == pytest.approx([0.5 * (H + B - p.window.tol), B - p.window.tol])
     assert plans.plate_heights(nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=H)) == []
+
+
+def test_the_other_plans_and_their_limited_turns():
+    p = nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=B)
+    h2, h3 = plans.plate_heights(p)
+    assert plans.other_plans(p) == [(h2, False), (h3, False), (H, True), (h2, True), (h3, True)]
+    assert plans.other_plans(nuslice.slicing.make_params(P.cube(), layer_height=H, min_thickness=A, max_thickness=H)) == []
+    # in a limited plan a correctable trial turns at most atan((B - A) / span) over the top's loops (span 40 mm
+    # along the turn: 2.86 deg); a plan that is not limited, or a candidate that is not corrected, keeps its direction
+    top = SimpleNamespace(samples=np.array([[0.0, 0.0, 0.0], [40.0, 0.0, 0.0], [20.0, 5.0, 0.0]]), plane=Plane(np.zeros(3), np.array([0.0, 0.0, 1.0])))
+    d = np.array([np.sin(0.5), 0.0, np.cos(0.5)])
+    fit, fixed = Candidate("fit", d, H), Candidate("parallel", d, H, correctable=False)
+    tree = SimpleNamespace(turn_limited=True, win=p.window)
+    assert np.degrees(np.arccos(plans.trial_direction(tree, fit, top)[2])) == pytest.approx(np.degrees(np.arctan2(B - A, 40.0)))
+    assert plans.trial_direction(tree, fixed, top) is d
+    assert plans.trial_direction(SimpleNamespace(turn_limited=False, win=p.window), fit, top) is d
 
 
 class _Marks:

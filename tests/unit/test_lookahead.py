@@ -10,6 +10,7 @@ less to support than the plate-parallel one.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import manifold3d
@@ -22,7 +23,11 @@ import nuslice.slicing.engine as engine
 from fixtures import parts as P
 from fixtures.variants import three_runs
 from invariants import check_result
+from nuslice.geometry.mesh import Mesh
+from nuslice.geometry.plane import Plane
+from nuslice.geometry.section import section
 from nuslice.metrics import part_metrics
+from nuslice.slicing import make_params
 from nuslice.slicing import lookahead
 from nuslice.slicing.step import Candidate
 
@@ -55,6 +60,11 @@ def test_the_tilted_first_layer_is_chosen_and_in_the_window(runs):
     assert before.step == "plate" and first.step == "ahead"
     tilt = math.degrees(math.acos(float(first.plane.normal @ on.base.normal)))
     assert 2.0 < tilt < 20.0  # towards the leg (a turn the window allows over the contact), not along it
+    # as far as one layer turns over its loops (at most atan((B - A) / span), span along the tilt):
+    # proposed within that turn through the foot's own section, not beyond it and corrected back
+    side = first.plane.normal - float(first.plane.normal @ on.base.normal) * on.base.normal
+    span = float(np.ptp(first.points @ (side / np.linalg.norm(side))))
+    assert 0.85 * math.degrees(math.atan2(B - A, span)) <= tilt <= 1.05 * math.degrees(math.atan2(B - A, span)), (tilt, span)
     assert float(first.plane.normal[0]) > 0  # the leg leans towards +x
     assert A - 0.005 * H <= first.thickness_min <= first.thickness_max <= B + 0.005 * H
 
@@ -90,6 +100,28 @@ def test_the_trials_leave_nothing_behind(runs):
     for a, b in zip(again.layers, on.layers, strict=True):
         assert a.parents == b.parents and a.step == b.step and a.front == b.front
         assert np.array_equal(a.points, b.points) and np.array_equal(a.plane.normal, b.plane.normal)
+
+
+def test_the_tilted_plane_is_laid_on_its_own_foot():
+    # a plate top's origin need not lie at its foot (distorted_a: both feet's tops had the base
+    # plane's origin, at one of them, and the other leg's plane, tilted 44 deg from there, cut the
+    # part 90 mm up): the candidate passes layer_height above the centroid of the foot's own section,
+    # within one layer's turn over it, wherever the top's origin is; its loops hold the window as proposed
+    mesh = Mesh.from_trimesh(leaning_leg())
+    tree = engine.Tree(mesh, make_params(mesh, layer_height=H, min_thickness=A, max_thickness=B), None, branch=True)
+    front = tree.fronts[0]
+    n = front.top.plane.normal
+    front.tops[-1] = far = dataclasses.replace(front.top, plane=Plane(front.top.plane.origin + np.array([150.0, 40.0, 0.0]), n))
+    cand = lookahead._ahead(tree, front, lookahead._axis(tree, front))
+    contact = section(mesh, Plane(far.plane.origin + H * n, n), faces=np.unique(far.seeds)).points
+    plane = Plane(far.plane.origin + cand.height * cand.direction, cand.direction)
+    assert abs(float(plane.signed_distance(contact.mean(axis=0)[None])[0])) < 1e-9
+    side = cand.direction - float(cand.direction @ n) * n
+    span = float(np.ptp(contact @ (side / np.linalg.norm(side))))
+    assert math.degrees(math.acos(float(cand.direction @ n))) == pytest.approx(math.degrees(math.atan2(B - A, span)))
+    cut = tree.cut(plane, far, front)
+    z = far.plane.signed_distance(cut.sec.points)
+    assert tree.win.holds(float(z.min()), float(z.max())), (z.min(), z.max())
 
 
 @pytest.mark.parametrize(

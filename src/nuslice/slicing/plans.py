@@ -16,9 +16,10 @@ caller's ``judge`` (the metrics; slicing does not import them):
 * the same three plate layers with each trial plane turned back to at most one
   layer's turn over the loops it is laid on (:func:`nuslice.limits.within_turn`)
   before it is corrected. A Gauss fit or a steering target far from a front's normal
-  otherwise makes the trial plane cut the part far from the front (distorted_a: 60 to
-  130 mm above its loops), and the paper's rotation, measured on those loops, is not
-  the one the window needs. Neither is better everywhere: the tree above changes.
+  otherwise makes the trial plane cut the part far from the front (distorted_a: loops
+  up to 38 mm above their top in its legs' first layers), and the paper's rotation,
+  measured on those loops, is not the one the window needs: the front turns slower than
+  it could. Neither is better everywhere: the tree above changes.
 
 A plan replaces the best one only when ``judge`` finds it no worse in anything
 (:func:`beats`): less support (by at least ``MIN_GAIN`` of it), no higher mean cusp,

@@ -15,19 +15,37 @@ import pytest
 import nuslice
 from fixtures import parts as P
 from invariants import check_result
-from nuslice.slicing import growth
+from nuslice.metrics import part_metrics
+from nuslice.slicing import growth, lookahead
+from nuslice.slicing.step import Candidate
 
 H, A, B = 2.0, 1.0, 3.0
 
 
-def test_a_coil_the_fronts_lose_is_sliced_to_the_end():
+def _tilted_from_the_plate_origin(tree, front, axis):
+    """The look-ahead's tilted first plane as it was before it was laid on its own foot: the full axis from the top's origin."""
+    return Candidate("ahead", axis, tree.params.layer_height)
+
+
+@pytest.mark.parametrize("first", ["as now", "as before"])
+def test_a_coil_the_fronts_lose_is_sliced_to_the_end(first, monkeypatch):
+    # the coil's fronts lost it (and the rest started on support) with the look-ahead's first plane of
+    # before (tilted along the wire's axis from the plate top's origin, then corrected back); laid on its
+    # own foot within one layer's turn, the plate plan wins and the fronts follow the wire to its end
+    # (measured: support 23.1 -> 8.1 % of the surface, cusp 1.216 -> 0.723 mm, no front on support)
+    if first == "as before":
+        monkeypatch.setattr(lookahead, "_ahead", _tilted_from_the_plate_origin)
     mesh = P.beaded_coil()
     r = nuslice.slice_mesh(mesh, layer_height=H, min_thickness=A, max_thickness=B)
     # (the adjacent-loop check is left out: a front grown inside one region, here a child of one that
     # grows downwards, leaves a loop of the region beside it for a later front; known, not fixed)
     check_result(r, A, B, H, require_all_sliced=True, check_full_section=False)
     assert r.summary["unreached_area_mm2"] == 0 and len(r.unreached) == 0
-    assert any(f.support and f.support_area_mm2 > 0 for f in r.fronts)  # the rest starts on support, flagged
+    assert all(f.support_area_mm2 > 0 for f in r.fronts if f.support)  # what starts on support is flagged with its area
+    if first == "as before":
+        assert any(f.support for f in r.fronts)  # the rest starts on support
+    else:
+        assert part_metrics(r).support_area_fraction < 0.5 * part_metrics(nuslice.slice_mesh(mesh, layer_height=H, min_thickness=A, max_thickness=B, strategy="uniform")).support_area_fraction
 
 
 @pytest.mark.parametrize("make", [P.two_bodies, P.hanging_arm, P.beaded_coil], ids=["two_bodies", "hanging_arm", "beaded_coil"])

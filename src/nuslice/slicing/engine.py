@@ -214,7 +214,7 @@ class Tree:
         near = self.branch and len(self.fronts) > 1
         return cut_plane(self.mesh, plane, below.plane, below.seeds, self.eps, self.scratch, self.walkable(front, below), not self.branch, near)
 
-    def walkable(self, front: FrontRun, top: Top):  # front.mask, and in a tree what no layer deposited yet
+    def walkable(self, front: FrontRun, top: Top):  # front.mask, and for a front a merge started, not what the merged fronts deposited
         return FreshMask(self.marks, [top], front.closed, front.mask) if front.closed else front.mask
 
     # -- one step

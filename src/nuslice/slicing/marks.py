@@ -113,7 +113,8 @@ class FreshMask:
     tops : sequence of Top
         The tops the layer rests on: their ``index`` (a draft id or None) and ``seeds``.
     lineage : iterable of int
-        The fronts whose deposited faces are closed: the walking fronts and their ancestors.
+        The fronts whose deposited faces are closed: the fronts of a merge (for its own walks
+        and for the front it starts, ``FrontRun.closed``).
     base : (m,) bool or OwnerMask, optional
         A further limit (a front's ``mask``, a merge's owners), anded in.
     """

@@ -46,10 +46,11 @@ def test_a_closing_merge_deposits_the_gap_once(make, radius):
 
 def test_the_ring_layers_add_up_to_the_ring():
     """Each side of the ring is deposited by its own front, the crown once: the layer count is that of
-    the two half rings (about half the mean circumference each, over the mean layer height), not more."""
+    the two half rings (about half the centre line's circumference each, over the layer height), not
+    more. (Before the fix: 130 layers, the merged front re-depositing one side for 30 of them; now 68.)"""
     mesh = P.standing_ring()
     r = nuslice.slice_mesh(mesh, layer_height=H, min_thickness=A, max_thickness=B)
     half = np.pi * 25.0  # the centre line's half circumference, mm
-    assert len(r.layers) <= 2 * half / A  # never twice the ring
+    assert len(r.layers) <= 1.1 * 2 * half / H  # 86: the ring once, never a side twice
     sides = [f for f in r.fronts if f.parent == 0]
-    assert len(sides) == 2 and all(f.layers < half / A for f in sides)
+    assert len(sides) == 2 and all(f.layers <= 1.1 * half / H for f in sides)

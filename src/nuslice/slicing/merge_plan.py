@@ -34,9 +34,9 @@ def own_faces(tree, group: list[FrontRun]) -> FreshMask:
     """The faces a merge of ``group`` may walk (read lazily: valid while the face marks stay).
 
     Faces nobody reached yet or reached by the group's fronts or their ancestors,
-    and of those only the ones no layer deposited yet or the group's tops did
-    (:class:`~nuslice.slicing.marks.FreshMask`): the walk of a top whose plane faces
-    another top never runs on through that front's layers.
+    less those an older layer of the group's fronts deposited (the tops' own layers
+    and loop faces stay: :class:`~nuslice.slicing.marks.FreshMask`): the walk of a
+    top whose plane faces another top never runs on through that front's layers.
     """
     ids = set().union(*[g.ancestors | {g.id} for g in group])
     return FreshMask(tree.marks, [g.top for g in group], [g.id for g in group], OwnerMask(tree.owner, [-1, *ids]))

@@ -557,6 +557,9 @@ def check_result(
 
     adj = face_adjacency(Fm)
     pairs = edge_pairs(Fm)
+    # a part split into bodies (slice_mesh(splits=...)): its mesh is the bodies side by side, each
+    # sliced on its own; a loop of another body's section (touching at a cut) is not this layer's
+    shells = connected_components(adj, directed=False)[1] if getattr(result, "internal", None) is not None else None
     parent_pts_cache: dict = {}
 
     def started(l) -> bool:
@@ -689,9 +692,12 @@ def check_result(
         # no adjacent loop dropped (in a tree: adjacent to the parent loops this layer grows from)
         if check_full_section:
             ltree = cKDTree(l.points)
+            own = None if shells is None else np.unique(shells[l.faces[l.faces >= 0]])
             for k in range(full.n_loops):
                 q = full.loop(k)
                 qf = full.loop_faces(k)
+                if own is not None and not np.isin(shells[qf[qf >= 0]], own).any():
+                    continue
                 connected = bool(reach[qf[qf >= 0]].any())
                 near = tree is not None and float(tree.query(q, k=1)[0].min()) <= adjacent
                 if not (connected or near):

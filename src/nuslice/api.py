@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import importlib
+import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .errors import ParameterError
 from .geometry.exact import limit_chord_tol
 from .io.layers_file import load_layers, save_layers
 from .io.parts import as_mesh
@@ -14,6 +17,7 @@ from .slicing.budget import check_memory
 from .slicing.frame import slice_in_part_frame
 from .slicing.params import make_params
 from .slicing.result import SliceResult
+from .slicing.split_run import parse_splits, slice_split
 from .strategies import get_strategy
 from .defaults import CHORD_TOL, MAX_ITERATIONS, STRATEGY
 from .tolerances import CHORD_OF_LAYER
@@ -35,6 +39,38 @@ def __getattr__(name: str):
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _options(strategy, strategy_options, fronts, unreached, order) -> dict:
+    """The strategy's keyword options: its own, the tree's, and the judge of a foot's plans."""
+    options = dict(strategy_options or {})
+    for key, value in (("fronts", fronts), ("unreached", unreached), ("order", order)):
+        if value is not None:
+            options[key] = value
+    if strategy == STRATEGY:
+        options["judge"] = _judge  # a foot's first layer: the best of a few plans as measured (nuslice.slicing.plans)
+    return options
+
+
+def _auto_split(run, mesh, params, mode: str, *, info: dict, progress, options: dict) -> SliceResult:
+    """``splits="auto"``: the split planes :func:`nuslice.decompose.find_splits` keeps, and the slicing with them."""
+    if mode != "auto":
+        raise ParameterError(f"splits must be a list of (origin, normal) pairs or 'auto', got {mode!r}")
+    if not mesh.closed:
+        raise ParameterError("splits need a closed part: an open surface cannot be cut into bodies")
+
+    def slice_with(planes):
+        if not planes:
+            return slice_in_part_frame(run, mesh, params, input_info=info, **options)
+        return slice_split(run, mesh, params, planes, info=info, options=options)
+
+    t0 = time.perf_counter()
+    # imported on first use, as the judge's metrics are (``slice`` without it need not load them)
+    find_splits = importlib.import_module(".decompose", __package__).find_splits
+    _, result, trials = find_splits(slice_with, _judge, mesh, layer_height=params.layer_height, progress=progress)
+    # the time is the whole search's, every trial slicing included
+    summary = {**result.summary.to_dict(), "auto_splits": trials, "time_s": round(time.perf_counter() - t0, 4)}
+    return replace(result, summary=summary)
 
 
 def _judge(result) -> tuple[float, float, int, float]:
@@ -69,6 +105,7 @@ def slice_mesh(
     order: str | None = None,
     max_memory: float | None = None,
     max_work: float | None = None,
+    splits=None,
 ) -> SliceResult:
     """Slice a solid with non-parallel planes whose thickness stays in a window.
 
@@ -134,6 +171,16 @@ def slice_mesh(
         estimate); a run that would process more is refused at once, before any
         slicing. Default :data:`nuslice.defaults.MAX_WORK` (2e9, about a quarter of an
         hour).
+    splits : sequence of (origin, normal), or "auto", optional
+        Split planes (:mod:`nuslice.geometry.split`): each cuts off, from the bodies it
+        crosses, the pieces on the side its ``normal`` points to that do not reach their
+        body's base; each piece is sliced as a body of its own, built along ``normal``
+        from the plane, after the body it was cut from (a pipe tee's side outlet, an arm
+        sticking out of a post). The result joins the bodies (:mod:`nuslice.slicing.split`).
+        ``"auto"``: the planes are searched for (:mod:`nuslice.decompose.auto`: regions that
+        need support, cut off along their own axis, kept only when measured better), at
+        the cost of several slicings of the part; ``summary["auto_splits"]`` lists every
+        plane tried.
 
     Returns
     -------
@@ -182,11 +229,10 @@ def slice_mesh(
                  base_normal=params.base_normal, max_memory=max_memory, max_work=max_work)
     if input_info is not None:
         info = {**info, **input_info}
-    options = dict(strategy_options or {})
-    for key, value in (("fronts", fronts), ("unreached", unreached), ("order", order)):
-        if value is not None:
-            options[key] = value
-    if strategy == STRATEGY:
-        options["judge"] = _judge  # a foot's first layer: the best of a few plans as measured (nuslice.slicing.plans)
+    if isinstance(splits, str):
+        return _auto_split(run, mesh, params, splits, info=info, progress=progress, options=_options(strategy, strategy_options, fronts, unreached, order))
+    if splits is not None and len(splits):
+        return slice_split(run, mesh, params, parse_splits(splits), info=info, progress=progress, options=_options(strategy, strategy_options, fronts, unreached, order))
+    options = _options(strategy, strategy_options, fronts, unreached, order)
     # sliced in the part's own frame (nuslice.slicing.frame): a rigid motion of the part moves its layers with it
     return slice_in_part_frame(run, mesh, params, input_info=info, progress=progress, **options)

@@ -58,6 +58,12 @@ FRAME_RTOL: float = 1e-6
 #: the part's size are level: the build order takes the earlier one (not the rounding of the motion).
 HEIGHT_TIE_RTOL: float = 1e-9
 
+#: Split bodies (:mod:`nuslice.geometry.split`): a point within ``SPLIT_RTOL`` times the part's size of a
+#: split plane lies on it, and a piece that comes that close to its body's base plane reaches it.
+SPLIT_RTOL: float = 1e-7
+#: A split plane in which a face of the part lies is moved this much (times the part's size) along its normal.
+SPLIT_SHIFT_RTOL: float = 1e-4
+
 # ---------------------------------------------------------------------- absolute guards
 #: A norm, span, area or denominator at most this (in its own unit) is treated as zero:
 #: the guard against a division by zero (not a geometric tolerance).

@@ -33,6 +33,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("paths",),
     ("io", "examples"),  # the built-in example parts are an input source, like a mesh file
     ("metrics",),
+    ("decompose",),  # split planes found by measuring slicings (the metrics judge them)
     ("viz",),
     ("api", ""),  # "" is the package itself (nuslice/__init__.py), the public facade
     ("cli", "__main__"),

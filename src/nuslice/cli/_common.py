@@ -70,6 +70,37 @@ def vec3(text: str) -> tuple[float, float, float]:
     return v  # type: ignore[return-value]
 
 
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def split_plane(text: str) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Parse a split plane: ``AXIS=VALUE`` (``x=12``: the plane x = 12, normal +x; ``-z=41.5``:
+    normal -z), ``OX,OY,OZ,NX,NY,NZ`` (a point of the plane and its normal), or ``auto``."""
+    t = text.replace(" ", "").lower()
+    if t == "auto":
+        return "auto"  # type: ignore[return-value]
+    if "=" in t:
+        axis, _, value = t.partition("=")
+        sign = -1.0 if axis.startswith("-") else 1.0
+        axis = axis.lstrip("+-")
+        try:
+            v = float(value)
+        except ValueError:
+            v = float("nan")
+        if axis not in _AXES or not np.isfinite(v):
+            raise argparse.ArgumentTypeError(f"expected AXIS=VALUE (x=12, -z=41.5) or OX,OY,OZ,NX,NY,NZ, got {text!r}")
+        o, n = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        o[_AXES[axis]], n[_AXES[axis]] = v, sign
+        return tuple(o), tuple(n)  # type: ignore[return-value]
+    try:
+        v = tuple(float(p) for p in t.split(","))
+    except ValueError:
+        v = ()
+    if len(v) != 6 or not all(np.isfinite(v)) or not any(v[3:]):
+        raise argparse.ArgumentTypeError(f"expected AXIS=VALUE (x=12, -z=41.5) or OX,OY,OZ,NX,NY,NZ with a non-zero normal, got {text!r}")
+    return v[:3], v[3:]  # type: ignore[return-value]
+
+
 def positive(text: str) -> float:
     try:
         v = float(text)

@@ -29,7 +29,7 @@ from ..slicing.budget import check_memory
 from ..slicing.params import make_params
 from ..strategies import get_strategy
 from .commands import handler, register as register_commands
-from ._common import EXIT_USAGE, PARAMETER_FLAGS, CliError, _Parser, add_base, add_limits, flags_for, positive, vec3
+from ._common import EXIT_USAGE, PARAMETER_FLAGS, CliError, _Parser, add_base, add_limits, flags_for, positive, split_plane, vec3
 from .progress import surface_bar
 from .signals import Terminated, exit_status, handled, received
 
@@ -45,11 +45,20 @@ def add_fronts(p: argparse.ArgumentParser) -> None:
     g.add_argument("--fronts", choices=("branch", "single"), default=None, help="a front per branch (default) or the paper's single stack")
     g.add_argument("--unreached", choices=("slice", "report"), default=None, help="slice what no front reached as fronts of its own (default) or only report it")
     g.add_argument("--order", choices=("height", "branch"), default=None, help="build order of the fronts: lowest layer next (default) or finish a front first")
+    g.add_argument("--split", action="append", type=split_plane, default=None, dest="splits", metavar="PLANE",
+                   help="cut off what lies beyond PLANE (x=12, or --split=-z=41.5 for a normal pointing down, or OX,OY,OZ,NX,NY,NZ) and build it along the "
+                        "plane's normal, after the rest (repeatable, applied in order); 'auto': search for such planes, "
+                        "keeping those that measure better (several slicings; docs/splits.md)")
 
 
 def front_options(args) -> dict:
-    """The --fronts/--unreached/--order given on the command line, as slice_mesh keywords."""
-    return {k: getattr(args, k) for k in ("fronts", "unreached", "order") if getattr(args, k, None) is not None}
+    """The --fronts/--unreached/--order/--split given on the command line, as slice_mesh keywords."""
+    out = {k: getattr(args, k) for k in ("fronts", "unreached", "order", "splits") if getattr(args, k, None) is not None}
+    if "auto" in out.get("splits", ()):
+        if len(out["splits"]) > 1:
+            raise CliError("--split auto finds the planes itself: give it alone, or give the planes")
+        out["splits"] = "auto"
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:

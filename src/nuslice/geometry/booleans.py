@@ -20,13 +20,13 @@ def to_manifold(vertices: np.ndarray, faces: np.ndarray):
 
     if hasattr(manifold3d, "Mesh64"):
         mesh = manifold3d.Mesh64(
-            vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
-            tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
+            vert_properties=np.array(vertices, dtype=np.float64, order="C"),  # a writable copy: manifold3d
+            tri_verts=np.array(faces, dtype=np.uint64, order="C"),  # refuses read-only arrays
         )
     else:  # older manifold3d: float32 only
         mesh = manifold3d.Mesh(
-            vert_properties=np.ascontiguousarray(vertices, dtype=np.float32),
-            tri_verts=np.ascontiguousarray(faces, dtype=np.uint32),
+            vert_properties=np.array(vertices, dtype=np.float32, order="C"),
+            tri_verts=np.array(faces, dtype=np.uint32, order="C"),
         )
     solid = manifold3d.Manifold(mesh)
     if solid.status() != manifold3d.Error.NoError:

@@ -50,7 +50,7 @@ Cusp height
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -58,12 +58,15 @@ from ..errors import MeshError
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane
 from ..geometry.scratch import FaceScratch
+from ..geometry.split import split_bodies
+from ..slicing.split import joined_mesh
+from ..slicing.split_run import parse_splits, split_tol
 from ..io.parts import as_mesh
 from ..defaults import FLAT_DEG
 from ..tolerances import CAP_RTOL, DIV_EPS, METRICS_RTOL
 from .tree import assign_tree, is_tree, merge_parent_of
 
-__all__ = ["FLAT_DEG", "FacetMetrics", "assign_facets", "facet_metrics", "local_thickness", "resolve_mesh"]
+__all__ = ["FLAT_DEG", "FacetMetrics", "assign_facets", "facet_metrics", "local_thickness", "resolve", "resolve_mesh"]
 
 
 
@@ -260,7 +263,7 @@ def facet_metrics(result, mesh=None, *, tol: float | None = None, flat_deg: floa
     Computed layer by layer over the facets each layer got, with the layer's
     planes as scalars: no per-facet copies of plane origins and normals.
     """
-    mesh = resolve_mesh(result, mesh)
+    result, mesh = resolve(result, mesh)
     tol = _tol(mesh, tol, result)
     m = mesh.n_faces
     f = mesh.face_normals
@@ -299,7 +302,13 @@ def facet_metrics(result, mesh=None, *, tol: float | None = None, flat_deg: floa
         down_flat = (fd <= -cos_flat) & (np.abs(dp) <= tol)
         ck[up_flat | down_flat | base_k] = 0.0
         cusp[ids] = ck
-    return FacetMetrics(layer, mesh.face_areas.copy(), overhang, t, cusp, on_base)
+    area = mesh.face_areas.copy()
+    internal = getattr(result, "internal", None)
+    if internal is not None:  # a split part's cuts: inside the part, not surface (no area, no layer)
+        layer, area = layer.copy(), area
+        layer[internal], area[internal] = -1, 0.0
+        overhang[internal] = t[internal] = cusp[internal] = np.nan
+    return FacetMetrics(layer, area, overhang, t, cusp, on_base)
 
 
 
@@ -324,14 +333,34 @@ def _rests_on_plate(result, layer_of: np.ndarray, normals: np.ndarray) -> np.nda
 
 def resolve_mesh(result, mesh):
     """The sliced mesh of ``result``: ``mesh`` (a Mesh, trimesh or path) or ``result.mesh``, face count checked."""
+    return resolve(result, mesh)[1]
+
+
+def resolve(result, mesh):
+    """``(result, mesh)``: the sliced mesh of ``result`` (:func:`resolve_mesh`), and the result to measure.
+
+    A part split into bodies (``params["splits"]``, ``slice_mesh(splits=...)``) was sliced
+    as its bodies side by side: given the part itself (a file read back with
+    :func:`nuslice.load_layers`), its bodies are cut again with the same planes, and the
+    result returned carries their joined mesh and its internal faces
+    (:attr:`~nuslice.slicing.result.SliceResult.internal`, the cuts), which are not surface.
+    """
+    own = mesh is None or mesh is result.mesh
     mesh = result.mesh if mesh is None else mesh
     if mesh is None:
         raise MeshError("the metrics need the sliced mesh: this result has none", hint="pass mesh=")
     if not isinstance(mesh, Mesh):
         mesh = as_mesh(mesh, allow_open=True)[0]
+    internal = getattr(result, "internal", None)
+    splits = (result.params or {}).get("splits") or ()
+    if splits and (own or (internal is not None and len(internal) == mesh.n_faces)):
+        return result, mesh
     expected = result.input.get("faces")
     if expected is not None and int(expected) != mesh.n_faces:
         raise MeshError(f"the mesh has {mesh.n_faces} faces but the layers were sliced from one with {expected}")
-    return mesh
-
-
+    if splits:
+        planes = parse_splits([(p["origin"], p["normal"]) for p in splits])
+        bodies = split_bodies(mesh.vertices, mesh.faces, result.base, planes, tol=split_tol(mesh))
+        mesh, internal, _ = joined_mesh(bodies)
+        result = replace(result, mesh=mesh, internal=internal)
+    return result, mesh

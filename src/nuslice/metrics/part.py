@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from .facets import FacetMetrics, facet_metrics, resolve_mesh
+from .facets import FacetMetrics, facet_metrics, resolve
 from .kernels import weighted_percentile
 from .layers import layer_metrics
 from ..defaults import SUPPORT_ANGLE_DEG
@@ -110,7 +110,7 @@ def part_metrics(
     """
     if not (0.0 <= float(threshold_deg) <= 90.0):
         raise ParameterError(f"threshold must be an angle between 0 and 90 degrees, got {threshold_deg!r}")
-    mesh = resolve_mesh(result, mesh)
+    result, mesh = resolve(result, mesh)
     fm = facets if facets is not None else facet_metrics(result, mesh, tol=tol)
     lm = layer_metrics(result)
     area = fm.area

@@ -52,7 +52,15 @@ def _loop_faces(mesh: Mesh, layer, match_tol: float) -> np.ndarray:
     if len(sec.points) == 0:
         return np.zeros(0, np.int64)
     d, _ = _tree(layer.points).query(sec.points, k=1)
-    f = sec.faces[(d <= match_tol) & (sec.faces >= 0)]
+    hit = d <= match_tol
+    # a segment is the layer's when both its ends are: two loops may share a point (two
+    # bodies of a split part touching at the cut), never a segment
+    off = np.asarray(sec.offsets, np.int64)
+    nxt = np.arange(1, len(sec.points) + 1)
+    last = off[1:] - 1
+    nxt[last] = np.where(np.asarray(sec.closed, bool), off[:-1], -1)
+    both = hit & np.where(nxt >= 0, hit[np.maximum(nxt, 0)], True)
+    f = sec.faces[both & (sec.faces >= 0)]
     return np.unique(f)
 
 
@@ -65,10 +73,14 @@ def assign_tree(result, mesh: Mesh, tol: float) -> np.ndarray:
     match_tol = 1e-5 + 1e-7 * mesh.scale  # the file rounds coordinates to 1e-6 mm
     seeds: dict[int, np.ndarray] = {}
     scratch = FaceScratch(mesh.n_faces)
+    internal = getattr(result, "internal", None)
 
     def seeds_of(k: int) -> np.ndarray:
         if k not in seeds:
-            seeds[k] = _loop_faces(mesh, result.layers[k], match_tol)
+            f = _loop_faces(mesh, result.layers[k], match_tol)
+            # a split part's cuts: where two bodies touch, a section of one matches the loop of
+            # the other; a walk started there would leave the layer's own body
+            seeds[k] = f[~internal[f]] if internal is not None else f
         return seeds[k]
 
     for k, layer in enumerate(result.layers):

@@ -189,6 +189,10 @@ class SliceResult:
         Which mesh faces some layer reached (not serialised; read-only).
     fronts : tuple of Front
         The fronts (layers file version 2); one front of every layer by default.
+    internal : (m,) bool or None
+        For a part split into bodies (``slice_mesh(splits=...)``): the faces of ``mesh``
+        made by a cut, the contact between two bodies and not surface of the part (not
+        serialised; read-only). ``None``: every face is surface.
 
     ``params``, ``summary`` and ``unreached`` may be given as mappings (the engine does):
     they are converted to their records. The records also read like the dicts of
@@ -204,9 +208,10 @@ class SliceResult:
     mesh: Any = field(default=None, repr=False)
     covered: np.ndarray | None = field(default=None, repr=False)
     fronts: tuple[Front, ...] = ()
+    internal: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        freeze(self.covered)
+        freeze(self.covered, self.internal)
         set_ = object.__setattr__
         set_(self, "layers", tuple(self.layers))
         set_(self, "params", as_record(ResultParams, self.params))

@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import MeshError, NusliceError
 from ..io.atomic import atomic_write_text
 from ..io.parts import mesh_for_layers
+from ..metrics.facets import resolve
 from ..metrics.layers import layer_tilts
 from ..slicing.result import register_legacy
 from ._support import mesh_arrays, support_summary
@@ -145,6 +146,11 @@ def _part_traces(go, fig, result, mesh, *, support_angle: float, max_faces: int,
     out: dict[str, Any] = {"mesh": None, "support": None, "n_support": 0, "bounds": [], "note": None}
     if mesh is None:
         return out
+    if (result.params or {}).get("splits"):  # a split part: its bodies side by side, the cuts showing where
+        try:
+            result, mesh = resolve(result, mesh)
+        except MeshError as exc:
+            out["note"] = f"no support facets: {exc}"
     v, f = mesh_arrays(mesh)
     out["bounds"].append(v)
     dv, df = decimate(v, f, max_faces)

@@ -16,7 +16,8 @@ A greedy search, judged by measurement (as :mod:`nuslice.slicing.plans` judges a
    ``MARGIN`` layer heights beyond the limit.
 4. Slice the part with each candidate added to the splits found so far; keep the candidate
    that needs the least support when it saves at least ``MIN_GAIN`` of it (and ``MIN_GAIN_AREA``
-   of the surface), leaves nothing unsliced, adds no merge layer outside the window, and does
+   of the surface), leaves nothing unsliced, adds no layer outside the window (a merge layer
+   outside it, or a cap thinner than ``min_thickness``), and does
    not make the mean cusp worse than the unsplit part's by more than ``CUSP_SLACK``. Repeat up
    to ``ROUNDS`` times.
 
@@ -53,6 +54,7 @@ SCAN = 12
 BISECT = 8
 MARGIN = 0.05
 SUPPORT_DEG = 45.0
+THIN_CAP_RTOL = 1e-3
 FLAT_RATIO = 0.05
 
 
@@ -155,7 +157,7 @@ def find_splits(slice_with: Callable[[list[Plane]], object], judge: Callable, me
         and returns the :class:`~nuslice.slicing.result.SliceResult`.
     judge : callable
         ``judge(result)`` gives ``(support area, mean cusp, merge layers outside the window,
-        unsliced area)``.
+        unsliced area)``; caps thinner than ``min_thickness`` are counted with the merge layers.
     mesh : Mesh
         The prepared part.
     layer_height : float
@@ -171,6 +173,13 @@ def find_splits(slice_with: Callable[[list[Plane]], object], judge: Callable, me
     trials : list of dict
         Every candidate tried: ``origin``, ``normal``, ``round``, ``support_mm2``, ``cusp_mm``, ``kept``.
     """
+    raw = judge
+
+    def judge(r):  # layers outside the window: merge layers outside it and caps thinner than min_thickness
+        s, c, out, un = raw(r)
+        lo = float((r.params or {}).get("min_thickness") or 0.0) * (1 - THIN_CAP_RTOL)
+        return s, c, out + sum(1 for l in r.layers if l.kind == "cap" and l.thickness_min < lo), un
+
     budget = 1 + ROUNDS * REGIONS * 4
     done = [0]
 

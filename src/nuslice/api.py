@@ -211,7 +211,9 @@ def slice_mesh(
     if isinstance(mesh_or_path, (str, Path)) and isinstance(layer_height, (int, float)) and layer_height > 0:
         # a CAD file is tessellated to the tolerance it is sliced at
         chord_tol = min(CHORD_TOL if chord_tol is None else chord_tol, CHORD_OF_LAYER * layer_height)
-    mesh, info = as_mesh(mesh_or_path, allow_open=allow_open, chord_tol=chord_tol)
+    # (the input's digest only when the caller does not give its own: the command line gives the file's)
+    digest = not (input_info and input_info.get("sha256"))
+    mesh, info = as_mesh(mesh_or_path, allow_open=allow_open, chord_tol=chord_tol, digest=digest)
     params = make_params(
         mesh,
         layer_height=layer_height,

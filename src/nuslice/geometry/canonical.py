@@ -30,13 +30,51 @@ def _loop_ids(offsets: np.ndarray) -> np.ndarray:
     return np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
 
 
+def _row_norms(x: np.ndarray) -> np.ndarray:
+    """(k,) float: ``np.linalg.norm(x, axis=1)`` of (k, 3) rows, bit for bit (the same sum of squares
+    in the same order)."""
+    q = x[:, 0] * x[:, 0]
+    q += x[:, 1] * x[:, 1]
+    q += x[:, 2] * x[:, 2]
+    return np.sqrt(q, out=q)
+
+
 def _segment_lengths(points: np.ndarray, offsets: np.ndarray, closed: np.ndarray) -> np.ndarray:
     n = len(points)
     nxt = np.arange(1, n + 1)
     ends = offsets[1:] - 1
     ok = offsets[1:] > offsets[:-1]
     nxt[ends[ok]] = np.where(closed[ok], offsets[:-1][ok], ends[ok])
-    return np.linalg.norm(points[nxt] - points, axis=1) if n else np.zeros(0)
+    return _row_norms(points[nxt] - points) if n else np.zeros(0)
+
+
+def _loop_max(offsets: np.ndarray, lab: np.ndarray, counts: np.ndarray):
+    """``x (p,) -> (l,)``: each loop's largest value (``-inf`` for an empty loop; NaN if it holds one).
+
+    ``np.maximum.at`` from ``-inf``, or the same maxima by one ``reduceat`` over the loops
+    when none is empty (a maximum does not depend on the order it is taken in).
+    """
+    if len(counts) and counts.min() > 0:
+        starts = offsets[:-1]
+        return lambda x: np.maximum.reduceat(x, starts)
+
+    def at(x: np.ndarray) -> np.ndarray:
+        best = np.full(len(counts), -np.inf)
+        np.maximum.at(best, lab, x)
+        return best
+
+    return at
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of (k, 3) float rows, bit for bit (the same products and differences), without its copies."""
+    out = np.empty_like(a)
+    tmp = np.empty(len(a))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(a[:, j], b[:, k], out=out[:, i])
+        np.multiply(a[:, k], b[:, j], out=tmp)
+        out[:, i] -= tmp
+    return out
 
 
 def canonical_starts(points: np.ndarray, offsets: np.ndarray, closed: np.ndarray, normal=None, *, ties: bool = False):
@@ -74,23 +112,24 @@ def canonical_starts(points: np.ndarray, offsets: np.ndarray, closed: np.ndarray
         return (out, cnt) if ties else out
     counts = np.diff(offsets)
     lab = _loop_ids(offsets)
+    loop_max = _loop_max(offsets, lab, counts)
     mean = np.zeros((nl, 3))
     np.add.at(mean, lab, points)
     mean /= np.maximum(counts, 1)[:, None]
-    rel = points - mean[lab]
+    ml = mean[lab]
+    rel = points - ml
     g = points.mean(axis=0)
-    d1 = np.einsum("ij,ij->i", rel, rel)
-    size = np.zeros(nl)
-    np.maximum.at(size, lab, np.sqrt(d1))
-    tol = CANON_RTOL * size[lab]
-    keys = [np.sqrt(d1), np.linalg.norm(points - g, axis=1)]
+    r = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+    size = np.maximum(loop_max(r), 0.0)
+    sl = size[lab]
+    tol = CANON_RTOL * sl
+    keys = [r, _row_norms(points - g)]
     if normal is not None:
-        keys.append(np.cross(rel, g - mean[lab]) @ np.asarray(normal, dtype=float) / np.maximum(size[lab], 1e-300))
+        keys.append(_cross(rel, g - ml) @ np.asarray(normal, dtype=float) / np.maximum(sl, 1e-300))
     keys.append(_segment_lengths(points, offsets, closed))
     cand = np.ones(len(points), bool)
     for k in keys:  # successive tie-breaks among the candidates left
-        best = np.full(nl, -np.inf)
-        np.maximum.at(best, lab, np.where(cand, k, -np.inf))
+        best = loop_max(np.where(cand, k, -np.inf))
         cand &= k >= best[lab] - tol
     # the last tie-break, among symmetric images: the lexicographically smallest point. Not invariant
     # under rotations (nothing can tell symmetric images apart), but it makes a renumbered mesh give

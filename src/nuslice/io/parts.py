@@ -30,11 +30,14 @@ EXAMPLE_PREFIX = "example:"
 BREP_EXAMPLES = ("bent_pipe_brep", "collector_brep")
 
 
-def as_mesh(mesh_or_path, *, allow_open: bool = False, chord_tol: float | None = None) -> tuple[Mesh, dict]:
+def as_mesh(mesh_or_path, *, allow_open: bool = False, chord_tol: float | None = None, digest: bool = True) -> tuple[Mesh, dict]:
     """Turn a path, a :class:`trimesh.Trimesh` or a :class:`Mesh` into a prepared Mesh and input info.
 
     A path may name a mesh, a CAD part (STEP, IGES, BREP: read exactly, to
     ``chord_tol``) or a Rhino file (see :func:`nuslice.io.formats.load_file`).
+    ``digest=False`` leaves the ``sha256`` of an in-memory mesh out (``None``) for a
+    caller that records its own (the command line gives the file's): hashing the
+    arrays of a million faces takes 0.05 to 0.07 s.
 
     Raises
     ------
@@ -61,7 +64,7 @@ def as_mesh(mesh_or_path, *, allow_open: bool = False, chord_tol: float | None =
             m = Mesh(m.vertices, m.faces, closed=closed) if exact is None else ExactMesh(m.vertices, m.faces, closed=closed, exact=exact)
     else:
         m = prepare_mesh(mesh_or_path, allow_open=allow_open)
-    h = m.content_sha256  # cached on the frozen mesh: re-slicing a loaded mesh does not re-hash it
+    h = m.content_sha256 if digest else None  # cached on the frozen mesh: re-slicing a loaded mesh does not re-hash it
     return m, {"file": None, "sha256": h, "faces": m.n_faces}
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..defaults import FLAT_DEG, SUPPORT_ANGLE_DEG
 from ..geometry.index import vertex_dots
+from ..parallel import for_chunks
 from ..tolerances import CAP_RTOL, CONE_SLACK_RAD
 from .fronts import FrontRun
 from .step import Candidate
@@ -56,6 +57,42 @@ def on_plate_foot(tree, front: FrontRun) -> bool:
     return bool((down & (h > tree.eps) & (h <= tree.params.layer_height)).any())
 
 
+#: Blocks per chunk of :func:`_normal_cones` (two threads on a large mesh).
+_CONE_CHUNK = 1 << 12
+
+
+def _cones_of(nn: list[np.ndarray], bf: np.ndarray, axis: np.ndarray, reach: np.ndarray) -> None:
+    """The cones of the blocks ``bf`` (k, B) int (``-1`` pads) from the face normals' coordinates
+    ``nn`` (three contiguous (m,) float), written into ``axis`` (k, 3) and ``reach`` (k,)
+    (:func:`_normal_cones`)."""
+    k, B = bf.shape
+    flat = bf.reshape(-1)
+    pad = flat < 0  # (only the last block is padded)
+    ids = np.where(pad, 0, flat) if pad.any() else flat
+    cols = [x.take(ids).reshape(k, B) for x in nn]  # (k, B) each
+    if pad.any():
+        for c in cols:
+            c.reshape(-1)[pad] = 0.0
+    ax = [c.sum(axis=1) for c in cols]  # (k,) each
+    length = ax[0] * ax[0]
+    length += ax[1] * ax[1]
+    length += ax[2] * ax[2]
+    np.sqrt(length, out=length)
+    good = length > 0
+    for j in range(3):
+        np.divide(ax[j], length, out=axis[:, j], where=good)
+    cos = cols[0] * axis[:, 0:1]
+    cos += cols[1] * axis[:, 1:2]
+    cos += cols[2] * axis[:, 2:3]
+    z = np.flatnonzero(cos.reshape(-1) == 0)  # zero normals (and normals across the axis): not in the cone
+    if len(z):
+        zero = (cols[0].reshape(-1)[z] == 0) & (cols[1].reshape(-1)[z] == 0) & (cols[2].reshape(-1)[z] == 0)
+        cos.reshape(-1)[z[zero]] = 1.0
+    half = np.arccos(np.clip(cos.min(axis=1), -1.0, 1.0))
+    np.cos(np.minimum(np.pi, half + np.radians(FLAT_DEG) + CONE_SLACK_RAD), out=reach)
+    reach[~good] = -1.0
+
+
 def _normal_cones(mesh) -> tuple[np.ndarray, np.ndarray]:
     """Per block of the spatial index: the unit mean normal of its faces and the cosine of the
     half-angle of the cone about it that holds every face normal within ``FLAT_DEG`` of it.
@@ -65,31 +102,27 @@ def _normal_cones(mesh) -> tuple[np.ndarray, np.ndarray]:
     faces (zero normals) never pass the flat test and are left out; a block without any, or whose
     normals average to nothing, reaches every direction (``cos_reach = -1``). Kept on the
     mesh's index (they describe its blocks: an index built again gets cones of its own).
+
+    The cone holds its block's normals about whatever unit axis it is built on (the half-angle
+    is measured from that axis), so the axis' rounding only widens or narrows the prefilter, never
+    what :func:`flat_underside` finds: the normals are gathered and summed one coordinate at a
+    time (contiguous reductions), not as (b, B, 3) rows, in chunks of blocks on two threads for a large mesh.
     """
     index = mesh.face_index
     hit = index.__dict__.get("_normal_cones")
     if hit is not None:
         return hit
     bf = index.block_faces
-    ok = bf >= 0
-    nn = mesh.face_normals.take(np.where(ok, bf, 0), axis=0)  # (b, B, 3)
-    nn[~ok] = 0.0
-    axis = nn.sum(axis=1)
-    length = np.sqrt(np.einsum("bj,bj->b", axis, axis))
-    good = length > 0
-    axis[good] /= length[good, None]
-    cos = np.einsum("bkj,bj->bk", nn, axis)
-    cos[np.einsum("bkj,bkj->bk", nn, nn) == 0] = 1.0  # zero normals: not in the cone
-    half = np.arccos(np.clip(cos.min(axis=1), -1.0, 1.0))
-    reach = np.cos(np.minimum(np.pi, half + np.radians(FLAT_DEG) + CONE_SLACK_RAD))
-    reach[~good] = -1.0
+    axis = np.zeros((len(bf), 3))
+    reach = np.empty(len(bf))
+    nn = [np.ascontiguousarray(mesh.face_normals[:, j]) for j in range(3)]
+    B = bf.shape[1]  # (chunks of whole blocks, counted in faces: two threads for a large mesh)
+    for_chunks(lambda s, e: _cones_of(nn, bf[s // B : e // B], axis[s // B : e // B], reach[s // B : e // B]), len(bf) * B, _CONE_CHUNK * B)
+    axis.setflags(write=False)
+    reach.setflags(write=False)
     hit = (axis, reach)
     index.__dict__["_normal_cones"] = hit
     return hit
-
-
-#: With more candidate blocks than this, the cone's blocks are also limited to the window's band
-_BAND_BLOCKS = 8
 
 
 def _facing_down(mesh, n: np.ndarray, band: tuple | None = None) -> np.ndarray:
@@ -97,16 +130,19 @@ def _facing_down(mesh, n: np.ndarray, band: tuple | None = None) -> np.ndarray:
     (a superset of the faces facing down along ``n`` within ``FLAT_DEG``; most parts' blocks face
     sideways or up, so a layer's test reads a handful of blocks instead of a band of the mesh).
 
-    ``band``, ``(lower, upper, pad)``: when more than ``_BAND_BLOCKS`` blocks face down (a large
-    flat underside, many terraces), only those that may hold a face between the two planes
-    (:meth:`~nuslice.geometry.index.FaceIndex.between_blocks`) are kept: still a superset of the
+    ``band``, ``(lower, upper, pad)``: only the blocks that may hold a face between the two
+    planes (:meth:`~nuslice.geometry.index.FaceIndex.between_blocks`, tested first: a layer's
+    window holds a small share of the blocks) have their cones tested: still a superset of the
     faces facing down whose centroid lies between the planes.
     """
     axis, reach = _normal_cones(mesh)
-    blocks = np.flatnonzero(vertex_dots(axis, -np.asarray(n, dtype=np.float64)) >= reach)
-    if band is not None and len(blocks) > _BAND_BLOCKS:
+    d = -np.asarray(n, dtype=np.float64)
+    if band is None:
+        blocks = np.flatnonzero(vertex_dots(axis, d) >= reach)
+    else:
         lower, upper, pad = band
-        blocks = np.intersect1d(blocks, mesh.face_index.between_blocks(lower, upper, pad=pad), assume_unique=True)
+        blocks = mesh.face_index.between_blocks(lower, upper, pad=pad)
+        blocks = blocks[vertex_dots(axis.take(blocks, axis=0), d) >= reach.take(blocks)]
     return mesh.face_index.faces_of(blocks) if len(blocks) else np.zeros(0, np.int64)
 
 

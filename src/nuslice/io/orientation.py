@@ -103,13 +103,21 @@ def shell_labels(mesh: Mesh) -> tuple[int, np.ndarray]:
     labels : (m,) int
         Shell of every face.
     """
-    nb = mesh.face_neighbors
-    m = len(nb)
-    ok = nb >= 0  # (on an open mesh the edges of one face only: the components are undirected)
+    m = mesh.n_faces
     it = np.int32 if m < 2**31 else np.int64
-    if ok.all():
-        return components(np.repeat(np.arange(m, dtype=it), 3), nb.ravel().astype(it), m)
-    return components(np.repeat(np.arange(m, dtype=it), 3)[ok.ravel()], nb[ok].astype(it), m)
+    # each adjacency once (the neighbours list every one from both sides; the components of an
+    # undirected graph, and so their labels, do not depend on that): half the edges for every
+    # round of the labelling. When every edge has two faces, the two half-edges of each edge
+    # (the sorted edge table's pairs) are the neighbours.
+    cnt = mesh.edge_face_count
+    if len(cnt) and np.all(cnt == 2):
+        order = mesh._edge_data[2]
+        return components((order[0::2] // 3).astype(it), (order[1::2] // 3).astype(it), m)
+    nb = mesh.face_neighbors
+    u = np.repeat(np.arange(m, dtype=it), 3)
+    v = nb.ravel().astype(it)
+    keep = v > u  # (from its lower face; a boundary's -1 is never above its face)
+    return components(u[keep], v[keep], m)
 
 
 def _describe_open(mesh: Mesh) -> list[str]:

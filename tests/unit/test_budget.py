@@ -79,3 +79,25 @@ def test_slice_mesh_refuses_an_absurd_run_before_slicing(cube):
     with pytest.raises(ResourceError, match=r"more than max_work \(10\)"):
         nuslice.slice_mesh(cube, layer_height=10, min_thickness=10, max_thickness=10, max_work=10)
     assert len(nuslice.slice_mesh(cube, layer_height=10, min_thickness=10, max_thickness=10, max_work=1e5).layers) == 10
+
+
+def test_the_sums_in_chunks_are_the_whole_array_formula(monkeypatch):
+    """The estimate's lateral area and height spans, chunk by chunk, are the formula over all faces."""
+    import numpy as np
+
+    import nuslice.slicing.budget as budget
+
+    pipe = Mesh.from_trimesh(nuslice.examples.bent_pipe())
+    for n in (np.array([0.0, 0.0, 1.0]), np.array([0.48, -0.6, 0.64])):
+        h = pipe.vertices @ n
+        cos = np.clip(pipe.face_normals @ n, -1.0, 1.0)
+        lateral = float(pipe.face_areas @ np.sqrt(1.0 - cos * cos))
+        hf = h[pipe.faces]
+        spans = float((hf.max(axis=1) - hf.min(axis=1)).sum())
+        for chunk in (budget._SUM_CHUNK, 1000, 7):
+            monkeypatch.setattr(budget, "_SUM_CHUNK", chunk)
+            pipe.__dict__.pop("_budget_sums", None)
+            extent, lat, crossed = budget._mesh_sums(pipe, n)
+            assert extent == pytest.approx(float(h.max() - h.min()), rel=1e-14)
+            assert lat == pytest.approx(lateral, rel=1e-12) and lat > 0
+            assert crossed == pytest.approx(spans / extent, rel=1e-12)

@@ -52,3 +52,18 @@ def test_loaded_mesh_arrives_with_its_caches(tmp_path):
     assert np.array_equal(m.face_neighbors, fresh.face_neighbors)
     assert np.array_equal(m.face_normals, fresh.face_normals)
     assert np.array_equal(m._cross, fresh._cross)  # the cached cross products, chunk by chunk, bit for bit
+
+
+def test_a_given_digest_is_not_computed_again():
+    """``slice_mesh`` of a prepared mesh with the caller's ``sha256`` (the command line gives the file's)
+    records that digest without hashing the mesh's arrays; without one it records the arrays' digest."""
+    import trimesh
+
+    import nuslice
+    from nuslice.geometry import Mesh
+
+    mesh = Mesh.from_trimesh(trimesh.creation.box(extents=(20, 20, 10)))
+    r = nuslice.slice_mesh(mesh, layer_height=2, min_thickness=2, max_thickness=2, input_info={"file": "box.stl", "sha256": "ab" * 32})
+    assert r.input["sha256"] == "ab" * 32 and "content_sha256" not in vars(mesh)
+    r = nuslice.slice_mesh(mesh, layer_height=2, min_thickness=2, max_thickness=2)
+    assert r.input["sha256"] == mesh.content_sha256 and len(r.input["sha256"]) == 64

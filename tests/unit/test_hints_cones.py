@@ -67,3 +67,32 @@ def test_the_band_keeps_every_face_facing_down_inside_it():
         assert np.isin(want, got).all()
         assert len(got) <= len(_facing_down(mesh, n))
     assert len(_facing_down(mesh, n, band=(Plane(np.array([0, 0, 1.0]), n), Plane(np.array([0, 0, 1.5]), n), 1e-9))) == 0
+
+
+def test_the_band_is_the_cones_blocks_within_the_band(monkeypatch):
+    """With a band, the candidates are the faces of the blocks both tests pass (the band tested first),
+    and the cones built in chunks of blocks are those built in one chunk, bit for bit."""
+    import nuslice.slicing.hints as hints
+    from nuslice.geometry import Plane
+    from nuslice.geometry.index import vertex_dots
+
+    mesh = Mesh.from_trimesh(examples.collector())
+    index = mesh.face_index
+    axis, reach = hints._normal_cones(mesh)
+    for chunk in (1, 5):
+        index.__dict__.pop("_normal_cones")
+        monkeypatch.setattr(hints, "_CONE_CHUNK", chunk)
+        a2, r2 = hints._normal_cones(mesh)
+        assert np.array_equal(a2, axis) and np.array_equal(r2, reach)
+    assert not axis.flags.writeable and not reach.flags.writeable
+    rng = np.random.default_rng(5)
+    lo, hi = mesh.bounds
+    for _ in range(30):
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        o = lo + rng.random(3) * (hi - lo)
+        lower, upper = Plane(o, n), Plane(o + 2.0 * n, n)
+        band = index.between_blocks(lower, upper, pad=1e-9)
+        cone = np.flatnonzero(vertex_dots(axis, -n) >= reach)
+        want = index.faces_of(np.intersect1d(cone, band))
+        assert np.array_equal(hints._facing_down(mesh, n, band=(lower, upper, 1e-9)), want)

@@ -72,3 +72,26 @@ def test_the_cheap_skew_has_the_sign_of_the_pow_sum():
         assert (got >= 0) == (ref >= 0), trial
         if trial % 3 == 2:
             assert got == ref  # (the pow sum itself: near zero, within its remainders)
+
+
+def test_local_coordinates_in_chunks_are_the_elementwise_definition(monkeypatch):
+    """``to_local`` (chunked, written in place) gives the bits of ``vertex_dots`` of the shifted points,
+    and ``exact_sum`` working in the caller's buffer gives the sum of a copy."""
+    import nuslice.slicing.frame as frame
+    from nuslice.geometry.index import vertex_dots
+
+    m = _part()
+    f = part_frame(m, m.vertices[0], np.array([0.0, 0.6, 0.8]))
+    p = np.random.default_rng(4).normal(size=(1001, 3)) * 50
+    d = p - f.centre
+    want = np.stack([vertex_dots(d, f.axes[0]), vertex_dots(d, f.axes[1]), vertex_dots(p - f.origin, f.axes[2])], axis=1)
+    turned = np.stack([vertex_dots(p, f.axes[i]) for i in range(3)], axis=1)
+    for chunk in (frame._TURN_CHUNK, 7):
+        monkeypatch.setattr(frame, "_TURN_CHUNK", chunk)
+        assert np.array_equal(f.to_local(p).view(np.uint64), want.view(np.uint64))
+        assert np.array_equal(frame._turned(p, f.axes).view(np.uint64), turned.view(np.uint64))
+    x = p[:, 0] * np.logspace(-6, 6, len(p))
+    s = exact_sum(x)
+    y = x.copy()
+    assert exact_sum(y, overwrite=True) == s and not np.array_equal(y, x)  # the buffer took the remainders
+    assert exact_sum(x[::2], overwrite=True) == exact_sum(x[::2].copy())  # (a strided view is copied)

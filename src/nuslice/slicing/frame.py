@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..geometry.index import FaceIndex, build_caches, face_order, vertex_dots
+from ..geometry.index import FaceIndex, build_caches, face_order
 from ..geometry.mesh import Mesh
 from ..geometry.plane import Plane, plane_basis
 from ..parallel import Background, for_chunks
@@ -63,7 +63,7 @@ def _grid_part(r: np.ndarray, hi: np.ndarray, big: float) -> float:
     return float(hi.sum())  # exact: multiples of g below 2**53 g
 
 
-def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
+def exact_sum(x: np.ndarray, *, passes: int = 2, overwrite: bool = False) -> float:
     """The sum of ``x`` (k,) float, independent of the order of its terms.
 
     Each term is split into a multiple of the power of two ``g`` for which
@@ -73,8 +73,12 @@ def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
     on a grid of their own (``passes`` grids in all), and the exact partial sums
     are added once at the end. What is left over after the last grid, at most
     ``k * g_last / 2``, is of the order of ``k**3 * max|x| * 2**-105`` for two passes.
+
+    ``overwrite=True``: ``x``, a (k,) float64 temporary of the caller's, is the work buffer
+    (left holding remainders) instead of a copy of it; the same sum.
     """
-    r = np.array(x, dtype=np.float64).ravel()  # a copy, worked on in place (two buffers in all)
+    own = overwrite and isinstance(x, np.ndarray) and x.dtype == np.float64 and x.ndim == 1 and x.flags.c_contiguous and x.flags.writeable
+    r = x if own else np.array(x, dtype=np.float64).ravel()  # (a copy, worked on in place: two buffers in all)
     parts = []
     hi = np.empty_like(r) if len(r) >= 4 else None
     for _ in range(passes):
@@ -92,7 +96,42 @@ def exact_sum(x: np.ndarray, *, passes: int = 2) -> float:
             hi = np.round(r / g) * g
             parts.append(float(hi.sum()))  # exact: multiples of g below 2**53 g
             r -= hi  # exact (Sterbenz: |r| <= g / 2)
-    return float(math.fsum(parts)) if parts else float(np.asarray(x, dtype=np.float64).sum())
+    return float(math.fsum(parts)) if parts else float(np.asarray(x, dtype=np.float64).sum())  # (x unchanged: no grid taken)
+
+
+#: Rows per chunk of :func:`_turned` (temporaries of a few MB, two threads for a large array).
+_TURN_CHUNK = 1 << 16
+
+
+def _dot_into(d: np.ndarray, axis: tuple[float, float, float], out: np.ndarray) -> None:
+    """``out = d . axis`` of (k, 3) rows into ``out`` (k,), as :func:`~nuslice.geometry.index.vertex_dots` computes it."""
+    np.multiply(d[:, 0], axis[0], out=out)
+    out += d[:, 1] * axis[1]
+    out += d[:, 2] * axis[2]
+
+
+def _turned(p: np.ndarray, axes: np.ndarray, *, centre: np.ndarray | None = None, origin: np.ndarray | None = None) -> np.ndarray:
+    """(k, 3) float: ``(X . (p - centre), Y . (p - centre), n . (p - origin))`` of every row of ``p`` (k, 3) float64,
+    ``axes`` rows ``(X, Y, n)`` (no shift for a ``None``).
+
+    :func:`~nuslice.geometry.index.vertex_dots` of each shifted copy, the same products and sums bit for
+    bit, written in place by chunks of rows (two threads for a large array): no (k, 3) temporary
+    of the whole array and no stacking.
+    """
+    out = np.empty((len(p), 3))
+    ax = [tuple(float(x) for x in a) for a in axes]
+
+    def rows(s: int, e: int) -> None:
+        q = p[s:e]
+        d = q if centre is None else q - centre
+        _dot_into(d, ax[0], out[s:e, 0])
+        _dot_into(d, ax[1], out[s:e, 1])
+        if origin is not None:
+            d = q - origin if centre is None else np.subtract(q, origin, out=d)
+        _dot_into(d, ax[2], out[s:e, 2])
+
+    for_chunks(rows, len(p), _TURN_CHUNK)
+    return out
 
 
 @dataclass(frozen=True)
@@ -113,9 +152,7 @@ class PartFrame:
 
     def to_local(self, points: np.ndarray) -> np.ndarray:
         """(k, 3) float: local coordinates of world ``points`` (k, 3) (elementwise, reproducible)."""
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        d = p - self.centre
-        return np.stack([vertex_dots(d, self.axes[0]), vertex_dots(d, self.axes[1]), vertex_dots(p - self.origin, self.axes[2])], axis=1)
+        return _turned(np.asarray(points, dtype=np.float64).reshape(-1, 3), self.axes, centre=self.centre, origin=self.origin)
 
     def to_world(self, points: np.ndarray) -> np.ndarray:
         """(k, 3) float: world coordinates of local ``points`` (k, 3)."""
@@ -189,6 +226,21 @@ def _skew_sign(x: np.ndarray, a: np.ndarray) -> float:
     return exact_sum(a * x**3)
 
 
+def _plane_coords(c: np.ndarray, centre: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(e1 . (c - centre), e2 . (c - centre))``, (k,) float each, of the rows of ``c`` (k, 3): the values of
+    :func:`~nuslice.geometry.index.vertex_dots` of ``c - centre``, in chunks (no (k, 3) temporary)."""
+    u, v = np.empty(len(c)), np.empty(len(c))
+    a1, a2 = tuple(float(x) for x in e1), tuple(float(x) for x in e2)
+
+    def rows(s: int, e: int) -> None:
+        d = c[s:e] - centre
+        _dot_into(d, a1, u[s:e])
+        _dot_into(d, a2, v[s:e])
+
+    for_chunks(rows, len(c), _TURN_CHUNK)
+    return u, v
+
+
 def part_frame(mesh: Mesh, origin: np.ndarray, normal: np.ndarray) -> PartFrame:
     """The frame of ``mesh`` standing on the base plane ``(origin, normal)`` (module docstring).
 
@@ -209,11 +261,10 @@ def part_frame(mesh: Mesh, origin: np.ndarray, normal: np.ndarray) -> PartFrame:
     if total <= 0:
         centre = np.asarray(origin, dtype=np.float64).copy()
     else:
-        centre = np.array([exact_sum(a * c[:, i]) for i in range(3)]) / total
+        centre = np.array([exact_sum(a * c[:, i], overwrite=True) for i in range(3)]) / total
     e1, e2 = plane_basis(n)
-    d = c - centre
-    u, v = vertex_dots(d, e1), vertex_dots(d, e2)
-    del d, c  # (k, 3) temporaries freed before the harmonics' complex arrays
+    u, v = _plane_coords(c, centre, e1, e2)
+    del c
     theta = _axis_angle(u, v, a) if total > 0 else 0.0
     X = math.cos(theta) * e1 + math.sin(theta) * e2
     X = X - n * (X @ n)
@@ -243,7 +294,7 @@ def _local_mesh(mesh: Mesh, frame: PartFrame, *, order: np.ndarray | None = None
     # the face normals turned into the frame (elementwise, so a renumbered mesh gets them bit for bit),
     # not computed again from the moved corners (half the cost of the caches on a million faces)
     n = np.asarray(mesh.face_normals)
-    turned = np.stack([vertex_dots(n, frame.axes[i]) for i in range(3)], axis=1)
+    turned = _turned(n, frame.axes)
     turned[(n[:, 0] == 0) & (n[:, 1] == 0) & (n[:, 2] == 0)] = 0.0  # degenerate faces keep a zero normal
     local.__dict__["face_areas"] = mesh.face_areas
     for name, value in (("face_normals", turned),):

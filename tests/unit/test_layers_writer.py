@@ -56,9 +56,12 @@ _SPECIAL = [0.0, -0.0, 1e-7, -1e-7, 5e-7, -5e-7, 1e-6, -1e-6, 1.2e-5, 9.9e-5, -9
 
 
 @pytest.mark.parametrize("seed", range(40))
-def test_bulk_numbers_are_the_encoders_text(seed):
+def test_bulk_numbers_are_the_encoders_text(seed, monkeypatch):
+    import nuslice.io.floattext as floattext
     from nuslice.io.floattext import json_arrays
 
+    if seed % 5 == 4:  # values made in chunks (two threads for many values): chunk boundaries anywhere
+        monkeypatch.setattr(floattext, "_CHUNK", int(np.random.default_rng(seed).integers(1, 9)))
     rng = np.random.default_rng(seed)
     n = int(rng.integers(0, 80))
     kind = seed % 4

@@ -95,3 +95,20 @@ def test_local_coordinates_in_chunks_are_the_elementwise_definition(monkeypatch)
     y = x.copy()
     assert exact_sum(y, overwrite=True) == s and not np.array_equal(y, x)  # the buffer took the remainders
     assert exact_sum(x[::2], overwrite=True) == exact_sum(x[::2].copy())  # (a strided view is copied)
+
+
+def test_layers_move_to_the_world_as_one_at_a_time():
+    """The layers' points and planes moved all at once are those moved layer by layer, bit for bit."""
+    import nuslice
+    from nuslice.slicing.frame import _layers_to_world
+
+    m = _part()
+    r = nuslice.slice_mesh(m, layer_height=2, min_thickness=1, max_thickness=3, base_normal=(0.1, 0.0, 1.0))
+    f = part_frame(m, m.vertices[0], np.array([0.0, 0.6, 0.8]))
+    moved = _layers_to_world(r.layers, f)
+    assert len(moved) == len(r.layers) > 3 and _layers_to_world((), f) == ()
+    for a, b in zip(moved, r.layers, strict=True):
+        assert np.array_equal(a.points, f.to_world(b.points)) and a.points.shape == b.points.shape
+        want = f.plane_to_world(b.plane)
+        assert np.array_equal(a.plane.origin, want.origin) and np.array_equal(a.plane.normal, want.normal)
+        assert np.array_equal(a.offsets, b.offsets) and a.index == b.index

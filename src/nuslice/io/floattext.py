@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..parallel import for_chunks
+
 __all__ = ["BULK_LIMIT", "json_arrays"]
 
 #: Values at least this large (in magnitude, after rounding) are left to the JSON encoder.
@@ -26,6 +28,8 @@ BULK_LIMIT = 1e9
 _SCALE = 1e6  # 6 decimals
 _SP = ord(" ")
 _END = "|"  # ends each array's text in the joined bytes (never part of a number)
+#: Values per chunk of :func:`json_arrays` (each value's text is made alone: chunks on two threads for many values).
+_CHUNK = 1 << 17
 
 
 def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -123,7 +127,7 @@ def json_arrays(values: np.ndarray, groups: np.ndarray, row: int) -> list[str] |
     mat[0, first & opens[rows]] = ord("[")
     if row > 1:
         mat[1, first] = ord("[")
-    _number_rows(v, mat[2:19])
+    for_chunks(lambda s, e: _number_rows(v[s:e], mat[2:19, s:e]), n, _CHUNK)  # (each value's column alone: two threads)
     # after it: "," inside a row; at a row's end "]" closing the row, then "]|" closing the array or ","
     end = col == row - 1
     last = end & closes[rows]
@@ -136,6 +140,7 @@ def json_arrays(values: np.ndarray, groups: np.ndarray, row: int) -> list[str] |
     else:
         mat[19, last] = ord("]")
         mat[20, last] = ord(_END)
-    text = np.ascontiguousarray(mat.T).tobytes().translate(None, b" ").decode("ascii")
+    rows_text = for_chunks(lambda s, e: np.ascontiguousarray(mat[:, s:e].T).tobytes(), n, _CHUNK)
+    text = b"".join(rows_text).translate(None, b" ").decode("ascii")
     texts = iter(text.split(_END))
     return [next(texts) if s else "[]" for s in sizes.tolist()]

@@ -346,11 +346,20 @@ def _framed(mesh: Mesh, params: SliceParams) -> tuple[PartFrame, Mesh]:
     return frame, local
 
 
+def _layers_to_world(layers: tuple, frame: PartFrame) -> tuple:
+    """The layers' planes and points in world coordinates: every layer's points (and planes' origins)
+    moved at once, the same values as one layer at a time (:meth:`PartFrame.to_world` is elementwise)."""
+    if not layers:
+        return ()
+    counts = np.cumsum([len(layer.points) for layer in layers])[:-1]
+    points = np.split(frame.to_world(np.concatenate([np.asarray(layer.points, np.float64).reshape(-1, 3) for layer in layers])), counts)
+    origins = frame.to_world(np.array([layer.plane.origin for layer in layers], dtype=np.float64))
+    return tuple(replace(layer, plane=Plane(o, frame.direction_to_world(layer.plane.normal)), points=p)
+                 for layer, o, p in zip(layers, origins, points, strict=True))
+
+
 def _to_world(result: SliceResult, frame: PartFrame, mesh: Mesh, params: SliceParams) -> SliceResult:
-    layers = tuple(
-        replace(layer, plane=frame.plane_to_world(layer.plane), points=frame.to_world(layer.points))
-        for layer in result.layers
-    )
+    layers = _layers_to_world(result.layers, frame)
     fronts = tuple(f if f.start is None else replace(f, start=frame.plane_to_world(f.start)) for f in result.fronts)
     base = Plane(params.base_origin, params.base_normal)
     unreached = result.unreached

@@ -81,8 +81,10 @@ def test_slice_mesh_refuses_an_absurd_run_before_slicing(cube):
     assert len(nuslice.slice_mesh(cube, layer_height=10, min_thickness=10, max_thickness=10, max_work=1e5).layers) == 10
 
 
-def test_the_sums_in_chunks_are_the_whole_array_formula(monkeypatch):
-    """The estimate's lateral area and height spans, chunk by chunk, are the formula over all faces."""
+
+def test_the_sums_are_the_whole_array_formula():
+    """The estimate's height, lateral area and height spans are the formula over all faces, and are kept
+    on the mesh for the next estimate along the same direction (the command line's, then the run's)."""
     import numpy as np
 
     import nuslice.slicing.budget as budget
@@ -94,10 +96,8 @@ def test_the_sums_in_chunks_are_the_whole_array_formula(monkeypatch):
         lateral = float(pipe.face_areas @ np.sqrt(1.0 - cos * cos))
         hf = h[pipe.faces]
         spans = float((hf.max(axis=1) - hf.min(axis=1)).sum())
-        for chunk in (budget._SUM_CHUNK, 1000, 7):
-            monkeypatch.setattr(budget, "_SUM_CHUNK", chunk)
-            pipe.__dict__.pop("_budget_sums", None)
-            extent, lat, crossed = budget._mesh_sums(pipe, n)
-            assert extent == pytest.approx(float(h.max() - h.min()), rel=1e-14)
-            assert lat == pytest.approx(lateral, rel=1e-12) and lat > 0
-            assert crossed == pytest.approx(spans / extent, rel=1e-12)
+        extent, lat, crossed = budget._mesh_sums(pipe, n)
+        assert extent == pytest.approx(float(h.max() - h.min()), rel=1e-14)
+        assert lat == pytest.approx(lateral, rel=1e-12) and lat > 0
+        assert crossed == pytest.approx(spans / extent, rel=1e-12)
+        assert budget._mesh_sums(pipe, n) == (extent, lat, crossed) and pipe.__dict__["_budget_sums"][0] == n.tobytes()

@@ -29,7 +29,6 @@ bound the time (a 100 mm cube at ``H = 8.7e-4`` fits in 1.9 GiB but would sample
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
@@ -38,7 +37,6 @@ from ..defaults import MAX_WORK
 from ..errors import ResourceError
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh
-from ..parallel import for_chunks
 
 __all__ = ["BASE_BYTES", "FRONT_FACTOR", "PER_FACE", "PER_LAYER", "PER_SAMPLE", "available_memory", "check_memory", "check_work", "estimate_memory", "format_bytes"]
 
@@ -73,62 +71,10 @@ def available_memory() -> int | None:
         return None
 
 
-#: Faces per chunk of :func:`_mesh_sums` (temporaries of a few MB, two threads on a large mesh).
-_SUM_CHUNK = 1 << 17
-
-
-def _face_sums(heights: np.ndarray, faces: np.ndarray, normals: np.ndarray, areas: np.ndarray, n: np.ndarray) -> tuple[float, float]:
-    """The lateral area ``sum(a_f * sqrt(1 - (n_f . n)^2))`` and the summed height spans
-    ``sum(max_k h - min_k h)`` of the faces.
-
-    Parameters
-    ----------
-    heights : (v,) float
-        Every vertex's height along ``n``.
-    faces : (m, 3) int
-    normals : (m, 3) float
-        Unit face normals (zero for a degenerate face).
-    areas : (m,) float
-    n : (3,) float
-        The unit direction.
-
-    Returns
-    -------
-    lateral, spans : float
-        In chunks of ``_SUM_CHUNK`` faces over two threads for a large mesh, in place
-        (no (m,) temporary of the whole mesh): the same sums as over the whole arrays
-        up to the order of the additions (an estimate's figures, not a layer's).
-    """
-    n0, n1, n2 = (float(x) for x in n)
-
-    def part(s: int, e: int) -> tuple[float, float]:
-        nn = normals[s:e]
-        c = nn[:, 0] * n0
-        c += nn[:, 1] * n1
-        c += nn[:, 2] * n2
-        np.clip(c, -1.0, 1.0, out=c)
-        c *= c
-        np.subtract(1.0, c, out=c)
-        lateral = float(areas[s:e] @ np.sqrt(c, out=c))
-        f = faces[s:e]
-        h0, h1, h2 = heights.take(f[:, 0]), heights.take(f[:, 1]), heights.take(f[:, 2])
-        hi = np.maximum(h0, h1)  # (per column: a reduction along a length-3 axis is slow)
-        np.maximum(hi, h2, out=hi)
-        np.minimum(h0, h1, out=h0)
-        np.minimum(h0, h2, out=h0)
-        hi -= h0
-        return lateral, float(hi.sum())
-
-    parts = for_chunks(part, len(faces), _SUM_CHUNK)
-    return math.fsum(p[0] for p in parts), math.fsum(p[1] for p in parts)
-
-
 def _mesh_sums(mesh: Mesh, n: np.ndarray) -> tuple[float, float, float]:
     """The part's height along ``n`` (3,) unit, its lateral area and its faces' summed height spans
     over that height (the faces a mean layer's plane crosses); kept on ``mesh`` for the next
-    estimate along the same direction (the command line checks before it slices, the run again).
-
-    The face normals and areas it reads are the mesh's cached ones (slicing reads them too)."""
+    estimate along the same direction (the command line checks before it slices, the run again)."""
     key = n.tobytes()
     cached = mesh.__dict__.get("_budget_sums")
     if cached is not None and cached[0] == key:
@@ -138,8 +84,15 @@ def _mesh_sums(mesh: Mesh, n: np.ndarray) -> tuple[float, float, float]:
     else:
         heights = vertex_dots(mesh.vertices, n)
         extent = float(heights.max() - heights.min())
-        lateral, spans = _face_sums(heights, mesh.faces, mesh.face_normals, mesh.face_areas, n)
-        sums = (extent, lateral, spans / max(extent, 1e-300))
+        cos = np.clip(vertex_dots(mesh.face_normals, n), -1.0, 1.0)
+        cos *= cos
+        np.subtract(1.0, cos, out=cos)
+        lateral = float(mesh.face_areas @ np.sqrt(cos, out=cos))
+        f = mesh.faces
+        h0, h1, h2 = heights.take(f[:, 0]), heights.take(f[:, 1]), heights.take(f[:, 2])
+        span = np.maximum(np.maximum(h0, h1), h2)  # (per column: a reduction along a length-3 axis is slow)
+        span -= np.minimum(np.minimum(h0, h1), h2)
+        sums = (extent, lateral, float(span.sum()) / max(extent, 1e-300))
     mesh.__dict__["_budget_sums"] = (key, sums)
     return sums
 

@@ -263,3 +263,18 @@ def test_corners_equal_triangles(meshes):
         mesh.corners(mask[:-1])
     mesh.triangles
     np.testing.assert_array_equal(mesh.corners(ids), got)
+
+
+def test_triangles_and_face_radius(meshes):
+    """``Mesh.triangles`` is ``vertices[faces]`` bit for bit; ``Mesh.face_radius`` is the largest
+    centroid-to-corner distance, kept on the mesh (every slicing run on it reads the same value)."""
+    mesh = Mesh(meshes["collector"].vertices, meshes["collector"].faces)
+    np.testing.assert_array_equal(mesh.triangles, mesh.vertices[mesh.faces])
+    dist = np.linalg.norm(mesh.triangles - mesh.face_centroids[:, None, :], axis=2)  # (m, 3)
+    r = mesh.face_radius
+    assert "face_radius" in vars(mesh)
+    assert r == pytest.approx(float(dist.max()), rel=1e-14, abs=0.0)
+    assert np.all(dist <= r * (1 + 1e-14))
+    fresh = Mesh(mesh.vertices, mesh.faces)  # from the gathered corners (no triangles cached): the same value
+    assert "triangles" not in vars(fresh) and fresh.face_radius == r
+    assert Mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int64)).face_radius == 0.0

@@ -51,7 +51,6 @@ class FaceScratch:
         self.n_faces = int(n_faces)
         self._buffers: dict[str, np.ndarray] = {}
         self._gen = 0
-        self.face_radius: float | None = None  # the mesh's largest face radius, once a caller needs it
 
     def _buffer(self, name: str) -> np.ndarray:
         """(m,) int64: a scratch array (one entry per face), created zeroed on first use."""

@@ -16,6 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from ..geometry.bounds import bounds_of
 from ..geometry.index import vertex_dots
 from ..geometry.mesh import Mesh, face_components
 from ..geometry.plane import Plane
@@ -310,14 +311,17 @@ def _section_near(mesh: Mesh, plane: Plane, reached: np.ndarray, pad: float, scr
     index = mesh.face_index
     if len(reached):
         cen = mesh.face_centroids
-        rc = cen.take(reached, axis=0)
-        grow = _face_radius(mesh, scratch) + pad
-        lo, hi = rc.min(axis=0) - 2 * grow, rc.max(axis=0) + 2 * grow
+        grow = mesh.face_radius + pad
+        lo, hi = bounds_of(cen.take(reached, axis=0))  # column by column (a (k, 3) reduction is slow)
+        lo, hi = lo - 2 * grow, hi + 2 * grow
         # only the blocks near the plane that meet the box are read (not the plane's whole section)
         count, cand = index.near_plane_in_box(plane, lo, hi)
         if count > max(64, 2 * len(reached)):
             cc = cen.take(cand, axis=0)
-            kept = cand[np.all((cc >= lo) & (cc <= hi), axis=1)]
+            inside = (cc[:, 0] >= lo[0]) & (cc[:, 0] <= hi[0])  # the box test a column at a time
+            for j in (1, 2):
+                inside &= (cc[:, j] >= lo[j]) & (cc[:, j] <= hi[j])
+            kept = cand[inside]
             if len(kept) < count:  # else these are all of the plane's candidates
                 sec = section(mesh, plane, faces=kept)
                 if bool(np.all(sec.closed)) or not mesh.closed:
@@ -360,21 +364,6 @@ def _drop_open(sec: Section, reached: np.ndarray, scratch: FaceScratch | None) -
     if inside_loops(out, unique_ids(region[hit]), firsts).any():
         return None
     return out
-
-
-def _face_radius(mesh: Mesh, scratch: FaceScratch | None) -> float:
-    """The largest distance from a face's centroid to its corners (kept on the run's scratch)."""
-    r = getattr(scratch, "face_radius", None)
-    if r is None:
-        cen, r2 = mesh.face_centroids, 0.0
-        for s in range(0, mesh.n_faces, 1 << 17):  # in chunks: no (m, 3, 3) temporaries
-            ids = np.arange(s, min(s + (1 << 17), mesh.n_faces))
-            d = mesh.corners(ids) - cen[ids, None, :]
-            r2 = max(r2, float(np.einsum("kij,kij->ki", d, d).max()))
-        r = float(np.sqrt(r2))
-        if scratch is not None:
-            scratch.face_radius = r
-    return r
 
 
 def band_components(mesh: Mesh, plane: Plane, low: float, high: float, seeds: np.ndarray, mask: np.ndarray | None = None):

@@ -53,11 +53,15 @@ def link_components(link: np.ndarray, pos: np.ndarray, k: int) -> tuple[int, np.
 def _segment_meets(a0, a1, b0, b1, pad: float) -> np.ndarray:
     """Whether segments with end values ``a`` (to a lower plane) and ``b`` (to an upper plane) have a point with ``a >= -pad`` and ``b <= pad``.
 
-    An end inside passes at once; the interval test runs only for segments with both
-    ends outside (a long edge that may cross the wedge).
+    An end inside passes at once; one with both ends below the lower plane (``a < -pad``)
+    or both above the upper one (``b > pad``) fails at once (no point of it can pass:
+    the interval test's own answer, without its rounding); the interval test runs only
+    for the segments left (a long edge from below the wedge to above it).
     """
     out = ((a0 >= -pad) & (b0 <= pad)) | ((a1 >= -pad) & (b1 <= pad))
     rest = ~out
+    if rest.any():
+        rest &= _may_cross(a0, a1, b0, b1, pad)
     if not rest.any():
         return out
     a0, a1, b0, b1 = a0[rest], a1[rest], b0[rest], b1[rest]
@@ -74,6 +78,11 @@ def _segment_meets(a0, a1, b0, b1, pad: float) -> np.ndarray:
         ok &= (dc != 0) | (c0 >= 0)
     out[rest] = ok & (lo <= hi)
     return out
+
+
+def _may_cross(a0, a1, b0, b1, pad: float) -> np.ndarray:
+    """Whether a segment (end values as in :func:`_segment_meets`) is neither wholly below the lower plane nor wholly above the upper."""
+    return ((a0 >= -pad) | (a1 >= -pad)) & ((b0 <= pad) | (b1 <= pad))
 
 
 def wedge_flood(
@@ -175,6 +184,8 @@ def _edge_links(a: np.ndarray, b: np.ndarray, pad: float) -> np.ndarray:
     ins = (a >= -pad) & (b <= pad)
     link = ins | ins[:, _NEXT]
     rest = ~link
+    if rest.any():  # most edges left are wholly below or wholly above the wedge: no interval test for them
+        rest &= _may_cross(a, an, b, bn, pad)
     if rest.any():
         a0, a1, b0, b1 = a[rest], an[rest], b[rest], bn[rest]
         k = len(a0)

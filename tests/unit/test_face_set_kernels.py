@@ -179,3 +179,37 @@ def test_wedge_walk_goal_reaches_the_same_groups(subdivided, rounds, monkeypatch
         part = wedge.wedge_walk(m, lower, upper, seeds, pad=1e-6, scratch=sc, goal=(faces, groups))
         assert np.isin(part, full).all()
         assert set(groups[np.isin(faces, part)]) == set(groups[np.isin(faces, full)])
+
+
+def _interval_test(a0, a1, b0, b1, pad):
+    """The interval test alone on every segment (the link test before the wholly-below / wholly-above shortcut)."""
+    lo, hi, ok = np.zeros(a0.shape), np.ones(a0.shape), np.ones(a0.shape, bool)
+    for v0, v1, sign in ((a0, a1, 1.0), (b0, b1, -1.0)):
+        c0, dc = sign * v0 + pad, sign * (v1 - v0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -c0 / dc
+        lo = np.where(dc > 0, np.maximum(lo, t), lo)
+        hi = np.where(dc < 0, np.minimum(hi, t), hi)
+        ok &= (dc != 0) | (c0 >= 0)
+    return ok & (lo <= hi)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_edge_links_shortcut_is_the_interval_test(seed):
+    """An edge wholly below the lower plane or wholly above the upper one never links (decided without the
+    interval test): ``_segment_meets`` and ``_edge_links`` give the interval test's answer on every edge, and
+    the shortcut decides most of the edges an end inside does not (the usual case in a walk)."""
+    rng = np.random.default_rng(seed)
+    k, pad = 4000, 1e-6
+    a = rng.normal(0.0, 2.0, size=(k, 3))  # distances to the lower plane
+    b = a - rng.uniform(0.5, 3.0, size=(k, 1)) + rng.normal(0.0, 0.3, size=(k, 3))  # to the upper, tilted a little
+    a[:50], b[:50] = -pad, pad  # ends exactly on the padded planes
+    nxt = np.array([1, 2, 0])
+    a0, a1, b0, b1 = a.ravel(), a[:, nxt].ravel(), b.ravel(), b[:, nxt].ravel()
+    ins = ((a0 >= -pad) & (b0 <= pad)) | ((a1 >= -pad) & (b1 <= pad))
+    ref = ins | _interval_test(a0, a1, b0, b1, pad)
+    assert np.array_equal(wedge._segment_meets(a0, a1, b0, b1, pad), ref)
+    both = ref.reshape(k, 3) | (ins | _interval_test(a1, a0, b1, b0, pad)).reshape(k, 3)  # each edge both ways round
+    assert np.array_equal(wedge._edge_links(a, b, pad), both)
+    short = ~ins & ~wedge._may_cross(a0, a1, b0, b1, pad)
+    assert short.sum() > 0.5 * (~ins).sum() and not ref[short].any()

@@ -42,13 +42,23 @@ def load(spec: str):
     return load_part(spec)[0]
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
+def part_parser(description: str | None) -> argparse.ArgumentParser:
+    """The tables' arguments: parts, and the layer height and window (-H -A -B)."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("parts", nargs="*")
     ap.add_argument("-H", type=float, default=2.0)
     ap.add_argument("-A", type=float, default=1.0)
     ap.add_argument("-B", type=float, default=3.0)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def found(spec: str) -> bool:
+    """Whether a part spec names a built-in part or an existing file."""
+    return spec.startswith(("example:", "fixture:")) or Path(spec).exists()
+
+
+def main(argv=None) -> int:
+    args = part_parser(__doc__).parse_args(argv)
     import nuslice
     from nuslice.metrics import part_metrics
 
@@ -56,7 +66,7 @@ def main(argv=None) -> int:
     print("| part | mode | layers | fronts | support % | cusp mean mm | unsliced mm² | merges outside | time s |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for spec in args.parts or DEFAULT:
-        if not spec.startswith(("example:", "fixture:")) and not Path(spec).exists():
+        if not found(spec):
             print(f"| {spec} | skipped: not found | | | | | | | |")
             continue
         mesh = load(spec)

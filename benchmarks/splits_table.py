@@ -16,7 +16,6 @@ cusp, the splits kept and the time, for both modes, and whether both results pas
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -33,22 +32,19 @@ DEFAULT = ["fixture:pipe_tee", "fixture:hanging_arm", "fixture:standing_ring", "
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("parts", nargs="*")
-    ap.add_argument("-H", type=float, default=2.0)
-    ap.add_argument("-A", type=float, default=1.0)
-    ap.add_argument("-B", type=float, default=3.0)
+    from branch_table import found, load, part_parser
+
+    ap = part_parser(__doc__)
     ap.add_argument("--no-check", action="store_true")
     args = ap.parse_args(argv)
     import nuslice
-    from branch_table import load
     from nuslice.metrics import part_metrics
 
     print(f"H = {args.H:g} mm, window [{args.A:g}, {args.B:g}] mm, support above 45 deg; load {os.getloadavg()[0]:.1f}")
     print("| part | no split: layers, support, cusp | auto: splits, layers, support, cusp | time s (none / auto) | invariants |")
     print("|---|---|---|---|---|")
     for spec in args.parts or DEFAULT:
-        if not spec.startswith(("example:", "fixture:")) and not Path(spec).exists():
+        if not found(spec):
             print(f"| {spec} | skipped: not found | | | |")
             continue
         part = load(spec)

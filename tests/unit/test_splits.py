@@ -271,3 +271,10 @@ def test_a_split_may_not_cut_away_what_an_earlier_body_rests_on():
     # z = 35 of the post holds the arm's contact (x = 10, z 30..40)
     with pytest.raises(ParameterError, match="earlier split's cut"):
         split_bodies(m.vertices, m.faces, PLATE, [Plane((10, 0, 0), (1, 0, 0)), Plane((0, 0, 35), (0, 0, 1))], tol=1e-6)
+
+
+@pytest.mark.parametrize("kw", [{"strategy": "uniform"}, {"strategy": "adaptive"}, {"strategy": "crown"}, {"fronts": "single"}])
+def test_every_strategy_slices_the_bodies(tee, kw):
+    r = nuslice.slice_mesh(tee, layer_height=H, min_thickness=A, max_thickness=B, splits=TEE_SPLIT, **kw)
+    check_result(r, A, B, H, require_all_sliced=True)
+    assert r.summary["bodies"] == 2 and r.fronts[-1].start is not None

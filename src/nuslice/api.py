@@ -17,7 +17,7 @@ from .slicing.budget import check_memory
 from .slicing.frame import slice_in_part_frame
 from .slicing.params import make_params
 from .slicing.result import SliceResult
-from .slicing.split_run import parse_splits, slice_split
+from .slicing.split_run import check_closed, parse_splits, slice_split
 from .strategies import get_strategy
 from .defaults import CHORD_TOL, MAX_ITERATIONS, STRATEGY
 from .tolerances import CHORD_OF_LAYER
@@ -56,8 +56,7 @@ def _auto_split(run, mesh, params, mode: str, *, info: dict, progress, options: 
     """``splits="auto"``: the split planes :func:`nuslice.decompose.find_splits` keeps, and the slicing with them."""
     if mode != "auto":
         raise ParameterError(f"splits must be a list of (origin, normal) pairs or 'auto', got {mode!r}")
-    if not mesh.closed:
-        raise ParameterError("splits need a closed part: an open surface cannot be cut into bodies")
+    check_closed(mesh)
 
     def slice_with(planes):
         if not planes:

@@ -141,7 +141,7 @@ def test_no_splits_is_the_plain_slicing(tee):
     a = nuslice.slice_mesh(tee, layer_height=H, min_thickness=A, max_thickness=B, splits=[])
     b = nuslice.slice_mesh(tee, layer_height=H, min_thickness=A, max_thickness=B)
     assert len(a.layers) == len(b.layers) and a.internal is None and "splits" not in a.params
-    assert all(np.array_equal(x.points, y.points) for x, y in zip(a.layers, b.layers, strict=False))
+    assert all(np.array_equal(x.points, y.points) for x, y in zip(a.layers, b.layers, strict=True))
 
 
 # ---------------------------------------------------------------------- the command line
@@ -278,3 +278,11 @@ def test_every_strategy_slices_the_bodies(tee, kw):
     r = nuslice.slice_mesh(tee, layer_height=H, min_thickness=A, max_thickness=B, splits=TEE_SPLIT, **kw)
     check_result(r, A, B, H, require_all_sliced=True)
     assert r.summary["bodies"] == 2 and r.fronts[-1].start is not None
+
+
+@pytest.mark.parametrize("splits", [TEE_SPLIT, "auto"])
+def test_an_open_part_cannot_be_split(splits):
+    box = trimesh.creation.box(bounds=((0, 0, 0), (20, 20, 20)))
+    open_box = trimesh.Trimesh(box.vertices, box.faces[:-1], process=False)
+    with pytest.raises(ParameterError, match="closed part"):
+        nuslice.slice_mesh(open_box, layer_height=H, min_thickness=A, max_thickness=B, allow_open=True, splits=splits)

@@ -126,7 +126,7 @@ def join_bodies(results: Sequence[SliceResult], bodies, *, params: dict, input_i
     fr_off = np.cumsum([0] + [len(r.fronts) for r in results])
     layers: list[Layer] = []
     fronts: list[Front] = []
-    for i, (r, body) in enumerate(zip(results, bodies, strict=False)):
+    for i, (r, body) in enumerate(zip(results, bodies, strict=True)):
         lo, fo = int(l_off[i]), int(fr_off[i])
         start_of: dict[int, int] = {}
         if body.parent is not None:

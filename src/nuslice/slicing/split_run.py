@@ -25,7 +25,7 @@ from .params import SliceParams, make_params
 from .result import SliceResult
 from .split import join_bodies
 
-__all__ = ["parse_splits", "slice_split", "split_tol"]
+__all__ = ["check_closed", "parse_splits", "slice_split", "split_tol"]
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +62,12 @@ def parse_splits(splits) -> list[Plane]:
             raise ParameterError(f"split {k} has a zero normal")
         out.append(Plane(o, n / np.linalg.norm(n)))
     return out
+
+
+def check_closed(mesh: Mesh) -> None:
+    """Refuse an open part: a split cuts solids into bodies (``ParameterError``)."""
+    if not mesh.closed:
+        raise ParameterError("splits need a closed part: an open surface cannot be cut into bodies")
 
 
 def split_tol(mesh: Mesh) -> float:
@@ -104,19 +110,18 @@ def slice_split(run: Callable, mesh: Mesh, params: SliceParams, splits: Sequence
     options : dict, optional
         The strategy's keyword options.
     """
-    if not mesh.closed:
-        raise ParameterError("splits need a closed part: an open surface cannot be cut into bodies")
+    check_closed(mesh)
     t0 = time.perf_counter()
     tol = split_tol(mesh)
     base = Plane(params.base_origin, params.base_normal)
     bodies = split_bodies(mesh.vertices, mesh.faces, base, splits, tol=tol)
     log.info("split into %d bodies", len(bodies))
     meshes = [Mesh(b.vertices, b.faces, closed=True) for b in bodies]
-    areas = np.array([float(m.face_areas[~b.internal].sum()) for m, b in zip(meshes, bodies, strict=False)])
+    areas = np.array([float(m.face_areas[~b.internal].sum()) for m, b in zip(meshes, bodies, strict=True)])
     share = areas / max(float(areas.sum()), 1e-300)
     done, made = 0.0, 0
     results = []
-    for i, (body, m) in enumerate(zip(bodies, meshes, strict=False)):
+    for i, (body, m) in enumerate(zip(bodies, meshes, strict=True)):
         tick = None
         if progress is not None:
             def tick(f, n, _d=done, _s=share[i], _m=made):
